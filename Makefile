@@ -1,0 +1,33 @@
+# `make run` and `make test` each create .venv on first use (DESIGN §9).
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+SYSTEM ?= systems/examples/wta_ring.yaml
+TRACE  ?= traces/$(basename $(notdir $(SYSTEM))).h5
+
+.PHONY: run test test-slow lint bench clean
+
+$(BIN)/neurosim: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[dev,plot,sweep]'
+	@touch $@
+
+run: $(BIN)/neurosim
+	$(BIN)/neurosim run $(SYSTEM) -o $(TRACE)
+	$(BIN)/neurosim inspect $(TRACE)
+
+test: $(BIN)/neurosim
+	$(BIN)/python -m pytest -n 2 -p no:cacheprovider
+
+test-slow: $(BIN)/neurosim
+	$(BIN)/python -m pytest -m slow
+
+lint: $(BIN)/neurosim
+	$(BIN)/ruff check neurosim models tests tools
+
+bench: $(BIN)/neurosim
+	$(BIN)/python tools/bench_engine.py
+
+clean:
+	rm -rf $(VENV) traces .pytest_cache *.egg-info

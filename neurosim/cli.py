@@ -1,0 +1,186 @@
+"""The ``neurosim`` command line (DESIGN §6).
+
+Exit codes: 0 success, 2 bad input (config, usage, unreadable file), 1 a failure during the run.
+Errors are one clear message; ``--debug`` shows the traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import traceback
+from pathlib import Path
+
+from .errors import ConfigError, NeurosimError, SimulationError
+
+log = logging.getLogger("neurosim")
+
+EPILOG = """examples:
+  neurosim run systems/synthant.yaml -o traces/ant.h5 --seed 3
+  neurosim run systems/examples/wta_ring.yaml --set ticks=500 --set seed=2
+  neurosim validate systems/synthant.yaml
+  neurosim schedule systems/synthant.yaml
+  neurosim inspect traces/ant.h5
+
+exit codes: 0 success, 2 bad input (config, usage, unreadable file), 1 failure during a run.
+"""
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", help="system YAML file")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a key before validation, e.g. --set seed=3 or "
+                        "--set connections.avoid.synapse.weight=0.5 (repeatable)")
+
+
+def parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for the docs and tests)."""
+    ap = argparse.ArgumentParser(
+        prog="neurosim", description="IQR-style rate-coded neural simulator.", epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    ap.add_argument("--version", action="version", version=f"neurosim {_version()}")
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser("run", help="run a system and write an HDF5 trace",
+                       description="Run a system and record its trace to HDF5 while it runs.")
+    _common(p)
+    p.add_argument("-o", "--output", metavar="TRACE.h5",
+                   help="trace file (default: traces/<system file stem>.h5)")
+    p.add_argument("--ticks", type=int, metavar="N", help="run length in ticks")
+    p.add_argument("--seed", type=int, metavar="S", help="system seed")
+    p.add_argument("--no-trace", action="store_true", help="run without writing a trace")
+    p.add_argument("--checkpoint", metavar="FILE", help="save the final state to FILE")
+    p.add_argument("--restore", metavar="FILE", help="continue from a checkpoint FILE")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+
+    p = sub.add_parser("validate", help="check a system file (exit 0, or 2 with FILE:LINE:COL)",
+                       description="Validate and build a system without running it.")
+    _common(p)
+    p.add_argument("--print", action="store_true", help="print the resolved YAML")
+
+    p = sub.add_parser("schedule", help="print the resolved per-tick order of one cycle")
+    _common(p)
+
+    p = sub.add_parser("inspect", help="what is in a trace: groups, shapes, ticks, episodes")
+    p.add_argument("trace", help="HDF5 trace file")
+    return ap
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    ap = parser()
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    try:
+        return COMMANDS[args.command](args)
+    except ConfigError as exc:
+        if args.debug:
+            traceback.print_exc()
+        print(str(exc), file=sys.stderr)
+        return 2
+    except SimulationError as exc:
+        if args.debug:
+            traceback.print_exc()
+        print(f"run failed: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except NeurosimError as exc:
+        if args.debug:
+            traceback.print_exc()
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # a bug or a module failing mid-run: exit 1, say where to look
+        if args.debug:
+            traceback.print_exc()
+        print(f"run failed: {type(exc).__name__}: {exc} (rerun with --debug for the traceback)",
+              file=sys.stderr)
+        return 1
+
+
+def _load(args, **kw):
+    from .spec import load
+
+    return load(args.file, args.overrides, **kw)
+
+
+def cmd_run(args) -> int:
+    from .runner import run
+
+    spec = _load(args, seed=args.seed, ticks=args.ticks)
+    out = None
+    if not args.no_trace:
+        out = Path(args.output) if args.output else Path("traces") / (Path(args.file).stem + ".h5")
+        if out.exists() and out.is_dir():
+            raise ConfigError(f"output is a directory: {out}")
+        out.parent.mkdir(parents=True, exist_ok=True)
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=spec.run_ticks, unit="tick", desc=spec.name, disable=None,
+                   dynamic_ncols=True)
+    try:
+        sim = run(spec, out, progress=bar.update if bar is not None else None,
+                  checkpoint=args.checkpoint, restore=args.restore)
+    finally:
+        if bar is not None:
+            bar.close()
+    if not args.quiet:
+        eps = len(sim.episodes)
+        goals = sum(1 for e in sim.episodes if e[3] == "goal")
+        where = f" -> {out}" if out else ""
+        print(f"{spec.name}: {sim.tick} ticks, {eps} episode(s), {goals} goal(s){where}")
+    return 0
+
+
+def cmd_validate(args) -> int:
+    from .build import build
+    from .spec import dump
+
+    spec = _load(args)
+    built = build(spec)
+    if args.print:
+        print(dump(spec), end="")
+    else:
+        n_syn = sum(c.n for c in built.connections.values())
+        print(f"{args.file}: ok ({len(built.groups)} groups, {len(built.connections)} "
+              f"connections, {n_syn} synapses, {len(built.modules)} modules)")
+    return 0
+
+
+def cmd_schedule(args) -> int:
+    from .build import build
+    from .simulator import Simulator
+
+    spec = _load(args)
+    sim = Simulator(build(spec))
+    print(f"# {spec.name}: one cycle of {sim.cycle} tick(s); phases: groups, stimuli, modules, "
+          "connections, record")
+    for k, ops in sim.schedule():
+        print(f"tick {k} (mod {sim.cycle}):")
+        for i, op in enumerate(ops, 1):
+            print(f"  {i:3d}. {op}")
+    return 0
+
+
+def cmd_inspect(args) -> int:
+    from .trace import Trace
+
+    with Trace(args.trace) as tr:
+        print(tr.summary())
+    return 0
+
+
+COMMANDS = {"run": cmd_run, "validate": cmd_validate, "schedule": cmd_schedule,
+            "inspect": cmd_inspect}

@@ -1,0 +1,116 @@
+"""External processes (IQR "modules") with declared input and output ports.
+
+A module is a Python object stepped by the simulator once per due tick of its process. It
+reads the ``act`` of its input groups (this tick) and writes its output ports, which reach the
+target groups as excitatory input on the next tick (IQR §1.8). Ports are declared with their
+sizes and checked against the groups at build time.
+
+Subclass :class:`Module`, register it with ``@MODULES.register("pkg.name")`` and list the plugin
+under ``plugins:`` in the system file.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .types.base import Params
+
+
+@dataclass(frozen=True)
+class Port:
+    """A module port: ``size`` cells (a group of that many cells connects to it)."""
+
+    size: int
+    doc: str = ""
+
+
+@dataclass
+class ModuleContext:
+    """What the simulator gives a module: time, randomness and ways to talk back.
+
+    Attributes
+    ----------
+    name : str
+        The process name the module runs in (its trace folder is ``/modules/<name>``).
+    dt : float
+        Seconds per tick.
+    rng : numpy.random.Generator
+        The module's own random stream, derived from the system seed.
+    tick, episode : int
+        Current tick and episode index, kept up to date by the simulator.
+    """
+
+    name: str
+    dt: float
+    rng: np.random.Generator
+    tick: int = 0
+    episode: int = 0
+    outcome: str | None = None
+    events: list = field(default_factory=list)
+
+    def end_episode(self, outcome: str) -> None:
+        """Ask the simulator to end the current episode after this tick (e.g. ``"goal"``)."""
+        self.outcome = outcome
+
+    def emit(self, kind: str, **payload: Any) -> None:
+        """Record an event (a row of ``/events``) at the current tick."""
+        self.events.append((self.tick, self.episode, kind, payload))
+
+
+class Module:
+    """Base class of modules.
+
+    Class attributes
+    ----------------
+    Params : type
+        Pydantic model of the ``params:`` mapping (unknown keys are errors).
+
+    Subclasses set ``self.inputs`` and ``self.outputs`` (name → :class:`Port`) in ``__init__``
+    from their parameters, and implement :meth:`step`.
+    """
+
+    type_name: ClassVar[str]
+    Params: ClassVar[type[Params]] = Params
+
+    def __init__(self, params: Params, ctx: ModuleContext):
+        self.params = params
+        self.ctx = ctx
+        self.inputs: dict[str, Port] = {}
+        self.outputs: dict[str, Port] = {}
+
+    def init(self, outputs: dict[str, np.ndarray]) -> None:
+        """Called once before the first tick with the output arrays it will write."""
+
+    def step(self, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
+        """Do one update: read ``inputs`` (group act, this tick), write ``outputs`` in place."""
+        raise NotImplementedError
+
+    def on_episode_start(self, index: int) -> None:
+        """Called at the start of every episode (index 0 first), before its first tick."""
+
+    def on_episode_end(self, index: int, outcome: str) -> dict[str, np.ndarray]:
+        """Called when an episode ends; returns per-episode rows to record (name → array)."""
+        return {}
+
+    def recordables(self) -> dict[str, np.ndarray]:
+        """Arrays updated in place that are recorded each recorded tick (``/modules/<name>/<key>``)."""
+        return {}
+
+    def episode_recordables(self) -> dict[str, tuple[int, ...]]:
+        """Shapes of the per-episode rows that :meth:`on_episode_end` returns."""
+        return {}
+
+    def trace_attrs(self) -> dict[str, Any]:
+        """Attributes written on ``/modules/<name>`` in the trace."""
+        return {}
+
+    def get_state(self) -> Any:
+        """Complete picklable state for a checkpoint (by default the instance dict)."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("params", "ctx")}
+
+    def set_state(self, state: Any) -> None:
+        """Restore what :meth:`get_state` returned."""
+        self.__dict__.update(state)

@@ -1,0 +1,308 @@
+"""The tick loop: schedule, episodes, seeding, NaN guard, recording and checkpoints.
+
+One tick (DESIGN §3):
+
+1. groups due this tick integrate the previous tick's connection and module outputs;
+   stimuli then manipulate ``act``;
+2. modules due this tick read their input groups' ``act`` and write their output ports;
+3. every connection propagates this tick's source ``act`` (with delays) and learns;
+4. due states are recorded.
+"""
+
+from __future__ import annotations
+
+import math
+import pickle
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from .build import Built, schedule_cycle
+from .errors import ConfigError, SimulationError
+from .ops import Operation, apply_stimulus, integrate_group, propagate_connection
+
+CHECKPOINT_VERSION = 1
+
+
+class Simulator:
+    """Runs a built system tick by tick.
+
+    Parameters
+    ----------
+    built : Built
+        The output of :func:`neurosim.build.build`.
+
+    Examples
+    --------
+    >>> spec = neurosim.load("systems/examples/wta_ring.yaml")   # doctest: +SKIP
+    >>> sim = Simulator(build(spec))                             # doctest: +SKIP
+    >>> sim.run(100)                                             # doctest: +SKIP
+    """
+
+    def __init__(self, built: Built):
+        self.built = built
+        self.spec = built.spec
+        self.tick = 0
+        self.episode = 0
+        self.episode_start = 0
+        self.episodes: list[tuple[int, int, int, str]] = []
+        self.recorder = None
+        self._started = False
+        self.group_ops = [integrate_group(g) for g in built.groups.values()]
+        self.stim_ops = [apply_stimulus(built, i) for i in range(len(self.spec.stimuli))]
+        self.conn_ops = [propagate_connection(c) for c in built.connections.values()]
+        _check_writers(self.group_ops)
+        self.cycle = schedule_cycle(built)
+        procs = self.spec.processes
+        self._due_groups = [
+            tuple(op.step for op, g in zip(self.group_ops, built.groups.values())
+                  if k % procs[g.process].every == procs[g.process].offset)
+            for k in range(self.cycle)]
+        self._due_modules = [
+            tuple(bm for bm in built.modules.values() if k % bm.every == bm.offset)
+            for k in range(self.cycle)]
+        self._stims = tuple(op.step for op in self.stim_ops)
+        self._conns = tuple(op.step for op in self.conn_ops)
+        ep = self.spec.episodes
+        self.episode_count = ep.count if ep else None
+        self.timeout = ep.timeout if ep else None
+        self.first_timeout = (ep.first_timeout or ep.timeout) if ep else None
+
+    # --- the schedule ----------------------------------------------------------------------
+
+    def schedule(self) -> list[tuple[int, list[str]]]:
+        """The resolved order of one cycle of the schedule: (tick, operation names) per tick."""
+        rows = []
+        names = dict(zip((op.step for op in self.group_ops), (op.name for op in self.group_ops)))
+        for k in range(self.cycle):
+            ops = [names[f] for f in self._due_groups[k]]
+            ops += [op.name for op in self.stim_ops]
+            ops += [f"StepModule({bm.process}: {bm.module.type_name})"
+                    for bm in self._due_modules[k]]
+            ops += [op.name for op in self.conn_ops]
+            rec = self.spec.record
+            if k % rec.every == 0:
+                ops.append("Record")
+            rows.append((k, ops))
+        return rows
+
+    # --- running ---------------------------------------------------------------------------
+
+    def _start(self) -> None:
+        if not self._started:
+            self._started = True
+            for bm in self.built.modules.values():
+                bm.module.init(bm.outputs)
+                bm.ctx.episode = self.episode
+                bm.module.on_episode_start(self.episode)
+
+    def run(self, ticks: int | None = None, recorder=None,
+            progress: Callable[[int], None] | None = None) -> str:
+        """Run ``ticks`` ticks (default: the system's run length), or until the episodes end.
+
+        Parameters
+        ----------
+        ticks : int, optional
+            How many ticks to run from the current one.
+        recorder : neurosim.record.Recorder, optional
+            Receives rows, episodes and events.
+        progress : callable, optional
+            Called with the number of ticks done since the last call.
+
+        Returns
+        -------
+        str
+            ``"done"`` when all ticks ran, ``"episodes"`` when the last episode ended.
+        """
+        ticks = self.spec.run_ticks if ticks is None else ticks
+        self.recorder = recorder
+        self._start()
+        built = self.built
+        pool = built.pool
+        due_groups, due_modules = self._due_groups, self._due_modules
+        stims, conns, cycle = self._stims, self._conns, self.cycle
+        rec_every = self.spec.record.every
+        record = recorder.record if recorder is not None else None
+        modules = tuple(built.modules.values())
+        end = self.tick + ticks
+        reported = self.tick
+        status = "done"
+        with np.errstate(all="ignore"):  # the NaN guard below reports; numpy need not warn
+            while self.tick < end:
+                t = self.tick
+                k = t % cycle
+                for f in due_groups[k]:
+                    f(t)
+                for f in stims:
+                    f(t)
+                if not math.isfinite(pool.sum()):
+                    self._raise_nonfinite(t)
+                for bm in due_modules[k]:
+                    bm.ctx.tick = t
+                    bm.module.step(bm.inputs, bm.outputs)
+                for f in conns:
+                    f(t)
+                if record is not None and t % rec_every == 0:
+                    record(t)
+                self.tick = t + 1
+                outcome = None
+                for bm in modules:
+                    if bm.ctx.events:
+                        self._flush_events(bm)
+                    if bm.ctx.outcome is not None:
+                        outcome = outcome or bm.ctx.outcome
+                        bm.ctx.outcome = None
+                if outcome is None and self.timeout is not None:
+                    limit = self.first_timeout if self.episode == 0 else self.timeout
+                    if self.tick - self.episode_start >= limit:
+                        outcome = "timeout"
+                if outcome is not None:
+                    if self._end_episode(outcome):
+                        status = "episodes"
+                        break
+                if progress is not None and self.tick - reported >= 256:
+                    progress(self.tick - reported)
+                    reported = self.tick
+        if progress is not None and self.tick > reported:
+            progress(self.tick - reported)
+        return status
+
+    def finish(self) -> None:
+        """Close the running episode (outcome ``"stopped"``) so the trace lists it."""
+        if self.tick > self.episode_start:
+            self._record_episode("stopped")
+
+    def _flush_events(self, bm) -> None:
+        if self.recorder is not None:
+            for tick, episode, kind, payload in bm.ctx.events:
+                self.recorder.event(tick, episode, kind, payload)
+        bm.ctx.events.clear()
+
+    def _record_episode(self, outcome: str) -> None:
+        rows = {}
+        for bm in self.built.modules.values():
+            for key, arr in (bm.module.on_episode_end(self.episode, outcome) or {}).items():
+                rows[f"modules/{bm.process}/{key}"] = arr
+            if bm.ctx.events:
+                self._flush_events(bm)
+        row = (self.episode, self.episode_start, self.tick - 1, outcome)
+        self.episodes.append(row)
+        if self.recorder is not None:
+            self.recorder.episode(*row, rows)
+
+    def _end_episode(self, outcome: str) -> bool:
+        """Close the episode; reset what is marked ``reset: episode``. True when the run is over."""
+        self._record_episode(outcome)
+        self.episode += 1
+        self.episode_start = self.tick
+        if self.episode_count is not None and self.episode >= self.episode_count:
+            return True
+        self.reset_episode_state()
+        for bm in self.built.modules.values():
+            bm.ctx.episode = self.episode
+            bm.module.on_episode_start(self.episode)
+        return False
+
+    def reset_episode_state(self) -> None:
+        """Zero the groups and restore the connections marked ``reset: episode``."""
+        for g in self.built.groups.values():
+            if g.spec.reset == "episode":
+                for arr in g.states.values():
+                    arr.fill(0.0)
+                if g.rings is not None:
+                    g.rings.fill(0.0)
+        for c in self.built.connections.values():
+            if c.spec.reset == "episode":
+                for name, arr in c.states.items():
+                    arr[:] = c.weight0 if name == "weight" else 0.0
+                for h in c.history.values():
+                    h.fill(0.0)
+
+    def _raise_nonfinite(self, t: int) -> None:
+        for g in self.built.groups.values():
+            for name, arr in g.states.items():
+                bad = ~np.isfinite(arr)
+                if bad.any():
+                    cell = int(np.flatnonzero(bad)[0])
+                    raise SimulationError(
+                        f"non-finite value ({arr[cell]}) in group '{g.name}', state '{name}', "
+                        f"cell {cell}, at tick {t}")
+        # the sum overflowed although every value is finite: values beyond ~1e308/N
+        raise SimulationError(f"state values overflow (sum of all states is not finite) at tick {t}")
+
+    # --- checkpoints -----------------------------------------------------------------------
+
+    def state(self) -> dict:
+        """The complete dynamic state (arrays are copies)."""
+        b = self.built
+        return {
+            "version": CHECKPOINT_VERSION,
+            "system": self.spec.name,
+            "tick": self.tick, "episode": self.episode, "episode_start": self.episode_start,
+            "episodes": list(self.episodes), "started": self._started,
+            "pool": b.pool.copy(),
+            "rings": {n: g.rings.copy() for n, g in b.groups.items() if g.rings is not None},
+            "group_rng": {n: g.rng.bit_generator.state for n, g in b.groups.items()},
+            "connections": {n: {"states": {k: v.copy() for k, v in c.states.items()},
+                                "history": {k: v.copy() for k, v in c.history.items()}}
+                            for n, c in b.connections.items()},
+            "modules": {n: {"state": bm.module.get_state(),
+                            "outputs": {k: v.copy() for k, v in bm.outputs.items()},
+                            "rng": bm.ctx.rng.bit_generator.state,
+                            "tick": bm.ctx.tick, "episode": bm.ctx.episode}
+                        for n, bm in b.modules.items()},
+        }
+
+    def set_state(self, st: dict) -> None:
+        """Restore what :meth:`state` returned, in place (the operations stay bound)."""
+        b = self.built
+        if st.get("version") != CHECKPOINT_VERSION or st.get("pool").shape != b.pool.shape:
+            raise ConfigError("checkpoint does not match this system (different build)")
+        self.tick, self.episode = st["tick"], st["episode"]
+        self.episode_start, self.episodes = st["episode_start"], list(st["episodes"])
+        self._started = st["started"]
+        np.copyto(b.pool, st["pool"])
+        for n, r in st["rings"].items():
+            np.copyto(b.groups[n].rings, r)
+        for n, s in st["group_rng"].items():
+            b.groups[n].rng.bit_generator.state = s
+        for n, cs in st["connections"].items():
+            c = b.connections[n]
+            for k, v in cs["states"].items():
+                np.copyto(c.states[k], v)
+            for k, v in cs["history"].items():
+                np.copyto(c.history[k], v)
+        for n, ms in st["modules"].items():
+            bm = b.modules[n]
+            bm.module.set_state(ms["state"])
+            for k, v in ms["outputs"].items():
+                np.copyto(bm.outputs[k], v)
+            bm.ctx.rng.bit_generator.state = ms["rng"]
+            bm.ctx.tick, bm.ctx.episode = ms["tick"], ms["episode"]
+
+    def save(self, path: str | Path) -> None:
+        """Write a checkpoint file (a pickle: load only checkpoints you trust)."""
+        path = Path(path)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        with open(tmp, "wb") as f:
+            pickle.dump(self.state(), f, protocol=pickle.HIGHEST_PROTOCOL)
+        tmp.replace(path)
+
+    def restore(self, path: str | Path) -> None:
+        """Continue from a checkpoint written by :meth:`save` for the same system."""
+        try:
+            with open(path, "rb") as f:
+                st = pickle.load(f)
+        except (OSError, pickle.UnpicklingError, EOFError) as exc:
+            raise ConfigError(f"cannot read checkpoint {path}: {exc}") from None
+        self.set_state(st)
+
+
+def _check_writers(ops: list[Operation]) -> None:
+    seen: dict[str, str] = {}
+    for op in ops:
+        for w in op.writes:
+            if w in seen:
+                raise SimulationError(f"{w} is written by both {seen[w]} and {op.name}")
+            seen[w] = op.name

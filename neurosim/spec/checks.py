@@ -1,0 +1,107 @@
+"""Pass 3 of validation: cross-references between the parts of a system."""
+
+from __future__ import annotations
+
+from ..errors import ConfigError
+from ..types.registry import did_you_mean
+from .schema import SystemSpec
+
+
+def _ref(spec: SystemSpec, name: str, path: tuple, known: dict, what: str, errors: list) -> bool:
+    if name in known:
+        return True
+    errors.append(ConfigError(
+        f"no {what} named '{name}'{did_you_mean(name, known)}", spec.where(path),
+        ".".join(map(str, path))))
+    return False
+
+
+def check_references(spec: SystemSpec, errors: list) -> None:
+    """Check group names, ports, stimuli, records and explicit weight shapes."""
+    groups = spec.groups()
+    for c in spec.connections:
+        for end in ("source", "target"):
+            _ref(spec, getattr(c, end), c._path + (end,), groups, "group", errors)
+        syn = c._c.get("synapse")
+        if syn is not None and c.target in groups:
+            tgt_states = groups[c.target].neuron_type.cls.feedback
+            binding = {**syn.cls.feedback, **c.feedback}
+            for fb in c.feedback:
+                if fb not in syn.cls.feedback:
+                    errors.append(ConfigError(
+                        f"synapse type '{syn.type}' has no feedback input '{fb}'"
+                        f"{did_you_mean(fb, syn.cls.feedback)}",
+                        spec.where(c._path + ("feedback", fb), key=True),
+                        ".".join(map(str, c._path + ("feedback", fb)))))
+            for fb, state in binding.items():
+                if fb in syn.cls.feedback and state not in tgt_states:
+                    errors.append(ConfigError(
+                        f"synapse '{syn.type}' reads feedback '{fb}' from state '{state}', but "
+                        f"target '{c.target}' ({groups[c.target].neuron_type.type}) offers "
+                        f"{', '.join(tgt_states)}", spec.where(c._path + ("synapse",)),
+                        ".".join(map(str, c._path + ("synapse",)))))
+    names = [c.name for c in spec.connections]
+    for c in spec.connections:
+        if names.count(c.name) > 1:
+            errors.append(ConfigError(f"two connections are named '{c.name}'",
+                                      spec.where(c._path + ("name",)),
+                                      ".".join(map(str, c._path + ("name",)))))
+    for pname, proc in spec.processes.items():
+        m = proc.module
+        if m is None:
+            continue
+        for side in ("inputs", "outputs"):
+            for port, gname in getattr(m, side).items():
+                _ref(spec, gname, ("processes", pname, "module", side, port), groups, "group",
+                     errors)
+    for i, s in enumerate(spec.stimuli):
+        if _ref(spec, s.group, ("stimuli", i, "group"), groups, "group", errors):
+            n = _size(groups[s.group])
+            if isinstance(s.values, list):
+                import numpy as np
+
+                try:
+                    size = np.asarray(s.values, dtype=float).size
+                except (TypeError, ValueError):
+                    size = -1
+                if size != n:
+                    errors.append(ConfigError(
+                        f"values must be one number or {n} numbers for group '{s.group}' "
+                        f"(got {size if size >= 0 else 'a non-numeric list'})",
+                        spec.where(("stimuli", i, "values")), f"stimuli.{i}.values"))
+            if s.to_tick is not None and s.to_tick < s.from_tick:
+                errors.append(ConfigError("to_tick must be >= from_tick",
+                                          spec.where(("stimuli", i, "to_tick")),
+                                          f"stimuli.{i}.to_tick"))
+    for gname, states in spec.record.groups.items():
+        path = ("record", "groups", gname)
+        if _ref(spec, gname, path, groups, "group", errors):
+            allowed = groups[gname].neuron_type.cls.all_states()
+            for j, st in enumerate([states] if isinstance(states, str) else states):
+                if st not in allowed:
+                    errors.append(ConfigError(
+                        f"group '{gname}' has no state '{st}'{did_you_mean(st, allowed)}; "
+                        f"states: {', '.join(allowed)}", spec.where(path + (j,)),
+                        ".".join(map(str, path))))
+    conns = {c.name: c for c in spec.connections}
+    for cname, states in spec.record.connections.items():
+        path = ("record", "connections", cname)
+        if _ref(spec, cname, path, conns, "connection", errors):
+            syn = conns[cname]._c["synapse"]
+            for j, st in enumerate([states] if isinstance(states, str) else states):
+                if st not in syn.cls.states:
+                    errors.append(ConfigError(
+                        f"synapse '{syn.type}' of '{cname}' has no state '{st}'"
+                        f"{did_you_mean(st, syn.cls.states)}; states: "
+                        f"{', '.join(syn.cls.states) or 'none'}", spec.where(path + (j,)),
+                        ".".join(map(str, path))))
+    modules = {p: proc.module for p, proc in spec.processes.items() if proc.module is not None}
+    for j, mname in enumerate(spec.record.modules or []):
+        _ref(spec, mname, ("record", "modules", j), modules, "process with a module", errors)
+
+
+def _size(g) -> int:
+    if g.topology is not None and g.topology.type == "sparse":
+        return len(g.topology.points or [])
+    w, h = g.width_height
+    return w * h

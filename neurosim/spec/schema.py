@@ -1,0 +1,291 @@
+"""The system schema: pydantic models of every YAML key, and the validation passes.
+
+Validation runs in three passes so that every problem gets a ``FILE:LINE:COL``:
+
+1. the structure (processes, groups, connections, ...) against the models below;
+2. each typed component (``neuron:``, ``synapse:``, ``pattern:``, ``module:`` ...) against the
+   parameter model of its registered type;
+3. cross-references (group names, ports, recorded states, explicit weight shapes).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
+
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
+
+from ..errors import ConfigError, Location
+from ..types.registry import did_you_mean
+
+PosInt = Annotated[int, Field(ge=1)]
+NonNegInt = Annotated[int, Field(ge=0)]
+
+
+class Strict(BaseModel):
+    """Base of the schema models: unknown keys are errors and no type is coerced silently."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+
+@dataclass(frozen=True)
+class Component:
+    """A typed component after pass 2: its registered class and validated parameters."""
+
+    type: str
+    cls: Any
+    params: Any
+    path: tuple
+
+
+class TopologySpec(Strict):
+    """``topology:`` of a group: a rectangle (optionally wrapped) or sparse lattice sites."""
+
+    type: Literal["rect", "sparse"] = "rect"
+    wrap_x: bool = False
+    wrap_y: bool = False
+    points: list[Annotated[list[int], Field(min_length=2, max_length=2)]] | None = None
+
+
+class GroupSpec(Strict):
+    """A neuron group: ``shape`` [width, height] (IQR hcount × vcount), one neuron type."""
+
+    shape: Annotated[list[PosInt], Field(min_length=1, max_length=2)] | PosInt = 1
+    topology: TopologySpec | None = None
+    neuron: dict[str, Any] | str = "linear_threshold"
+    reset: Literal["episode", "never"] = "never"
+    doc: str = ""
+
+    _path: tuple = PrivateAttr(default=())
+    _neuron: Component | None = PrivateAttr(default=None)
+
+    @property
+    def width_height(self) -> tuple[int, int]:
+        """(width, height) of the lattice."""
+        if isinstance(self.shape, int):
+            return self.shape, 1
+        return (self.shape[0], self.shape[1] if len(self.shape) > 1 else 1)
+
+    @property
+    def neuron_type(self) -> Component:
+        """The resolved neuron type."""
+        assert self._neuron is not None
+        return self._neuron
+
+
+class ModuleSpec(Strict):
+    """``module:`` of a process: a registered module type, its params and port bindings."""
+
+    type: str
+    params: dict[str, Any] = {}
+    inputs: dict[str, str] = {}
+    outputs: dict[str, str] = {}
+
+    _module: Component | None = PrivateAttr(default=None)
+
+
+class ProcessSpec(Strict):
+    """A process: groups (and at most one module) updated every ``every`` ticks from ``offset``."""
+
+    every: PosInt = 1
+    offset: NonNegInt = 0
+    module: ModuleSpec | None = None
+    groups: dict[str, GroupSpec] = {}
+    doc: str = ""
+
+
+WeightsValue = Union[list[Any], str, dict[str, Any], float, int]
+
+
+class ConnectionSpec(Strict):
+    """A connection between two groups (IQR: pattern × arborization × functions × synapse)."""
+
+    name: str | None = None
+    source: str
+    target: str
+    kind: Literal["excitatory", "inhibitory", "modulatory"] = "excitatory"
+    synapse: dict[str, Any] | str = {"type": "fixed"}
+    pattern: dict[str, Any] | str = {"type": "all_to_all"}
+    arborization: dict[str, Any] | str = {"type": "rect"}
+    delay: dict[str, Any] | str = {"type": "uniform"}
+    attenuation: dict[str, Any] | str = {"type": "uniform"}
+    weights: WeightsValue | None = None
+    feedback: dict[str, str] = {}
+    reset: Literal["episode", "never"] = "never"
+    doc: str = ""
+
+    _path: tuple = PrivateAttr(default=())
+    _c: dict[str, Component] = PrivateAttr(default_factory=dict)
+
+    def component(self, field: str) -> Component:
+        """The resolved component of ``field`` (synapse, pattern, arborization, delay, attenuation)."""
+        return self._c[field]
+
+
+class StimulusSpec(Strict):
+    """IQR state manipulation: clamp, add to or multiply a group's ``act`` after its update."""
+
+    group: str
+    mode: Literal["clamp", "add", "multiply"] = "clamp"
+    values: list[Any] | float = 1.0
+    from_tick: NonNegInt = 0
+    to_tick: NonNegInt | None = None
+    every: PosInt = 1
+
+
+class RecordSpec(Strict):
+    """What goes into the trace and how often."""
+
+    every: PosInt = 1
+    groups: dict[str, list[str] | str] = {}
+    connections: dict[str, list[str] | str] = {}
+    modules: list[str] | None = None
+    flush_seconds: Annotated[float, Field(gt=0)] = 1.0
+
+
+class EpisodeSpec(Strict):
+    """Episodes: a run is ``count`` episodes, each ending by a module or after ``timeout`` ticks."""
+
+    count: PosInt | None = None
+    timeout: PosInt | None = None
+    first_timeout: PosInt | None = None
+
+
+class SystemSpec(Strict):
+    """A whole system file (DESIGN §4)."""
+
+    neurosim: Literal[1] = 1
+    name: str = "system"
+    doc: str = ""
+    dt: Annotated[float, Field(gt=0)] = 1 / 30
+    ticks: PosInt | None = None
+    seed: NonNegInt = 0
+    plugins: list[str] = []
+    include: list[str] = []
+    processes: dict[str, ProcessSpec] = {}
+    connections: list[ConnectionSpec] = []
+    stimuli: list[StimulusSpec] = []
+    record: RecordSpec = RecordSpec()
+    episodes: EpisodeSpec | None = None
+
+    _positions: dict = PrivateAttr(default_factory=dict)
+    _source: str = PrivateAttr(default="")
+    _data: dict = PrivateAttr(default_factory=dict)
+
+    def where(self, path: tuple, key: bool = False) -> Location:
+        """The source location of ``path`` (or of its nearest ancestor that has one)."""
+        return locate(self._positions, path, key, self._source)
+
+    @property
+    def run_ticks(self) -> int:
+        """The default run length: ``ticks``, else episodes × timeout, else 1000."""
+        if self.ticks is not None:
+            return self.ticks
+        ep = self.episodes
+        if ep and ep.count and ep.timeout:
+            return (ep.first_timeout or ep.timeout) + (ep.count - 1) * ep.timeout
+        return 1000
+
+    def groups(self) -> dict[str, GroupSpec]:
+        """All groups of all processes, by name."""
+        return {g: gs for p in self.processes.values() for g, gs in p.groups.items()}
+
+    def data(self) -> dict:
+        """The resolved plain data (includes merged, overrides applied) this spec came from."""
+        return self._data
+
+
+def locate(positions: dict, path: tuple, key: bool, source: str) -> Location:
+    """Find the location of ``path`` in a position map, walking up to the nearest known parent."""
+    p = tuple(path)
+    while p:
+        if p in positions:
+            k, v = positions[p]
+            return k if key else v
+        p = p[:-1]
+    if () in positions:
+        return positions[()][0]
+    return Location(source)
+
+
+# --- pydantic error → ConfigError ----------------------------------------------------------
+
+
+def _unwrap(ann: Any) -> list[Any]:
+    """The candidate classes an annotation can hold (through Optional, Union, Annotated)."""
+    origin = get_origin(ann)
+    if origin is Annotated:
+        return _unwrap(get_args(ann)[0])
+    if origin is Union or str(origin) == "types.UnionType":
+        out = []
+        for a in get_args(ann):
+            out += _unwrap(a)
+        return out
+    return [ann]
+
+
+def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str]:
+    """The field names allowed at ``loc`` (relative to ``model``), for 'did you mean'."""
+    candidates: list[Any] = [model]
+    for part in loc:
+        nxt: list[Any] = []
+        for c in candidates:
+            if isinstance(c, type) and issubclass(c, BaseModel):
+                f = c.model_fields.get(str(part))
+                if f is not None:
+                    nxt += _unwrap(f.annotation)
+            else:
+                origin = get_origin(c)
+                if origin in (dict, list):
+                    nxt += _unwrap(get_args(c)[-1])
+        candidates = nxt
+    keys: list[str] = []
+    for c in candidates:
+        if isinstance(c, type) and issubclass(c, BaseModel):
+            keys += list(c.model_fields)
+    return keys
+
+
+def _describe(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) < 60 else text[:57] + "..."
+
+
+def convert_errors(
+    exc: ValidationError, model: type[BaseModel], prefix: tuple, positions: dict, source: str
+) -> list[ConfigError]:
+    """Turn pydantic errors at ``prefix`` into ConfigErrors with locations and hints."""
+    out = []
+    for err in exc.errors():
+        loc = tuple(x for x in err["loc"] if not (isinstance(x, str) and (
+            x.startswith("function-") or x in ("list[any]", "str", "dict[str,any]", "int", "float",
+                                               "list[int]", "bool"))))
+        # pydantic names union branches in loc, e.g. ('shape', 'list[...]', 0); drop them
+        loc = tuple(x for x in loc if not (isinstance(x, str) and ("[" in x or x.startswith(
+            "constrained"))))
+        path = prefix + loc
+        dotted = ".".join(map(str, path))
+        if err["type"] == "extra_forbidden":
+            bad = str(loc[-1])
+            allowed = _allowed_keys(model, loc[:-1])
+            parent = ".".join(map(str, path[:-1])) or "the top level"
+            hint = did_you_mean(bad, allowed)
+            msg = f"unknown key '{bad}' in {parent}{hint}"
+            if allowed and not hint:
+                msg += f"; allowed: {', '.join(allowed)}"
+            out.append(ConfigError(msg, locate(positions, path, True, source), dotted))
+        elif err["type"] == "missing":
+            out.append(ConfigError("required key is missing", locate(positions, path, True, source),
+                                   dotted))
+        else:
+            msg = err["msg"]
+            if "input" in err and not isinstance(err["input"], (dict, list)):
+                msg += f" (got {_describe(err['input'])})"
+            out.append(ConfigError(msg, locate(positions, path, False, source), dotted))
+    # several union branches report the same place; keep the first message per key
+    seen, unique = set(), []
+    for e in out:
+        if e.key not in seen:
+            seen.add(e.key)
+            unique.append(e)
+    return unique

@@ -1,0 +1,90 @@
+"""Base classes of the registered types: a pydantic parameter model plus a vectorised step.
+
+Each neuron or synapse type is a small class holding its parameter model (IQR defaults, the real
+ranges enforced) and a ``make_step`` that binds arrays once and returns a closure for the hot
+loop (Nengo style): the closure touches arrays only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import ClassVar
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+Step = Callable[[], None]
+
+
+class Params(BaseModel):
+    """Parameters of a type: unknown keys are errors, values are immutable after validation."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class NeuronType:
+    """A neuron type: states over all cells of a group and one vectorised update.
+
+    The group operation first writes the summed raw inputs into the states ``exc_in``, ``inh_in``
+    and ``mod_in`` (IQR §2.0), then calls the step; types with gains overwrite ``exc_in`` and
+    ``inh_in`` with the gained values, as IQR does. ``act`` is the output state.
+    """
+
+    type_name: ClassVar[str]
+    Params: ClassVar[type[Params]] = Params
+    #: states beyond the inputs, in recording order; must contain ``act``
+    states: ClassVar[tuple[str, ...]] = ("act",)
+    #: states that synapses of incoming connections may read as feedback
+    feedback: ClassVar[tuple[str, ...]] = ("act",)
+    #: whether the step draws random numbers (a per-group stream is passed)
+    uses_rng: ClassVar[bool] = False
+
+    @classmethod
+    def all_states(cls) -> tuple[str, ...]:
+        """Input states followed by the type's own states."""
+        return ("exc_in", "inh_in", "mod_in") + tuple(s for s in cls.states if s not in (
+            "exc_in", "inh_in", "mod_in"))
+
+    @staticmethod
+    def make_step(p: Params, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
+        """Return the update closure; ``s`` maps every state name to its (N,) float64 array."""
+        raise NotImplementedError
+
+    @classmethod
+    def check(cls, p: Params) -> str | None:
+        """Return a message if the parameters are inconsistent (beyond single-field ranges)."""
+        return None
+
+
+class SynapseType:
+    """A synapse type: per-synapse states and the output o_s of each synapse.
+
+    ``linear`` types have o_s = w_s·x_s with constant w_s, and are compiled to sparse matrices
+    (one per delay); the others get a per-synapse step over gathered arrays.
+    """
+
+    type_name: ClassVar[str]
+    Params: ClassVar[type[Params]] = Params
+    #: per-synapse states (recordable), e.g. ``("weight",)``
+    states: ClassVar[tuple[str, ...]] = ()
+    #: feedback inputs → the post-synaptic state each reads by default (IQR XRef)
+    feedback: ClassVar[dict[str, str]] = {}
+    linear: ClassVar[bool] = False
+
+    @staticmethod
+    def initial_weight(p: Params) -> float:
+        """The weight every synapse starts with when no explicit ``weights:`` are given."""
+        return 0.0
+
+    @staticmethod
+    def make_step(
+        p: Params,
+        x: np.ndarray,
+        y: dict[str, np.ndarray],
+        s: dict[str, np.ndarray],
+        out: np.ndarray,
+    ) -> Step:
+        """Return a closure writing o_s into ``out`` (n_syn,) from ``x`` (pre act per synapse),
+        ``y`` (feedback per synapse) and the per-synapse states ``s``; all arrays are bound once
+        and refilled in place by the connection operation before each call."""
+        raise NotImplementedError

@@ -1,0 +1,3 @@
+# expect: 2:7 seed.*integer
+neurosim: 1
+seed: true

@@ -1,0 +1,4 @@
+# expect: 4:1 duplicate key 'name'
+neurosim: 1
+name: a
+name: b

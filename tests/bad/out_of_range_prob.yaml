@@ -1,0 +1,6 @@
+# expect: 6:67 probability: .*less than or equal to 1
+neurosim: 1
+processes:
+  p:
+    groups:
+      a: {shape: [3, 1], neuron: {type: linear_threshold, probability: 1.5}}

@@ -1,0 +1,7 @@
+# expect: 7:12 has no state 'actt'
+neurosim: 1
+processes:
+  p:
+    groups: {a: {shape: 2}}
+record:
+  groups: {a: [actt]}

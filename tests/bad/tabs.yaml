@@ -1,0 +1,3 @@
+# expect: 3:1 tab character
+neurosim: 1
+	name: x

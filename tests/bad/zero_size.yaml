@@ -1,0 +1,6 @@
+# expect: 6:17 shape.*greater than or equal to 1
+neurosim: 1
+processes:
+  p:
+    groups:
+      a: {shape: 0}
