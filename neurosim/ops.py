@@ -13,6 +13,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .build import Built, Connection, Group
+from .errors import SimulationError
 
 try:  # y += A @ x without allocating; scipy's own kernel behind csr_matrix @ vector
     from scipy.sparse._sparsetools import csr_matvec as _csr_matvec
@@ -55,6 +56,7 @@ def integrate_group(g: Group) -> Operation:
     extra = tuple(g.module_inputs)
     rings = g.rings
     depth = rings.shape[1] if rings is not None else 0
+    update = _naming_errors(update, g.name)
 
     if rings is None:
         def step(t):
@@ -81,6 +83,18 @@ def integrate_group(g: Group) -> Operation:
     name = g.name
     return Operation(f"IntegrateGroup({name})", {f"{name}.inputs"},
                      {f"{name}.{st}" for st in s}, step)
+
+
+def _naming_errors(update, name: str):
+    """Wrap a neuron step so that its SimulationErrors name the group (try costs nothing)."""
+
+    def step():
+        try:
+            update()
+        except SimulationError as exc:
+            raise SimulationError(f"group '{name}': {exc}") from None
+
+    return step
 
 
 def propagate_connection(c: Connection) -> Operation:

@@ -94,7 +94,7 @@ class Simulator:
             self._started = True
             for bm in self.built.modules.values():
                 bm.module.init(bm.outputs)
-                bm.ctx.episode = self.episode
+                bm.ctx.tick, bm.ctx.episode = self.tick, self.episode
                 bm.module.on_episode_start(self.episode)
 
     def run(self, ticks: int | None = None, recorder=None,
@@ -128,7 +128,7 @@ class Simulator:
         end = self.tick + ticks
         reported = self.tick
         status = "done"
-        with np.errstate(all="ignore"):  # the NaN guard below reports; numpy need not warn
+        with np.errstate(all="ignore"), _at_tick(self):  # the NaN guard reports; numpy need not warn
             while self.tick < end:
                 t = self.tick
                 k = t % cycle
@@ -200,7 +200,7 @@ class Simulator:
             return True
         self.reset_episode_state()
         for bm in self.built.modules.values():
-            bm.ctx.episode = self.episode
+            bm.ctx.tick, bm.ctx.episode = self.tick, self.episode
             bm.module.on_episode_start(self.episode)
         return False
 
@@ -297,6 +297,21 @@ class Simulator:
         except (OSError, pickle.UnpicklingError, EOFError) as exc:
             raise ConfigError(f"cannot read checkpoint {path}: {exc}") from None
         self.set_state(st)
+
+
+class _at_tick:
+    """Context manager adding the current tick to SimulationErrors raised inside the loop."""
+
+    def __init__(self, sim: Simulator):
+        self.sim = sim
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, exc, tb):
+        if kind is SimulationError and "at tick" not in str(exc):
+            raise SimulationError(f"{exc} at tick {self.sim.tick}") from None
+        return False
 
 
 def _check_writers(ops: list[Operation]) -> None:

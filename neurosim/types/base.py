@@ -73,8 +73,13 @@ class SynapseType:
 
     @staticmethod
     def initial_weight(p: Params) -> float:
-        """The weight every synapse starts with when no explicit ``weights:`` are given."""
+        """Return the weight every synapse starts with when no explicit ``weights:`` are given."""
         return 0.0
+
+    @classmethod
+    def check(cls, p: Params) -> str | None:
+        """Return a message if the parameters are inconsistent (beyond single-field ranges)."""
+        return None
 
     @staticmethod
     def make_step(
@@ -84,7 +89,10 @@ class SynapseType:
         s: dict[str, np.ndarray],
         out: np.ndarray,
     ) -> Step:
-        """Return a closure writing o_s into ``out`` (n_syn,) from ``x`` (pre act per synapse),
-        ``y`` (feedback per synapse) and the per-synapse states ``s``; all arrays are bound once
-        and refilled in place by the connection operation before each call."""
+        """Return a closure writing o_s into ``out`` (n_syn,).
+
+        It reads ``x`` (pre act per synapse), ``y`` (feedback per synapse) and the per-synapse
+        states ``s``; all arrays are bound once and refilled in place by the connection
+        operation before each call.
+        """
         raise NotImplementedError
