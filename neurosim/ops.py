@@ -63,7 +63,7 @@ def integrate_group(g: Group) -> Operation:
             if extra:
                 exc.fill(0.0)
                 for m in extra:
-                    exc += m
+                    np.add(exc, m, out=exc)
             update()
     else:
         re, ri, rm = rings[0], rings[1], rings[2]
@@ -77,7 +77,7 @@ def integrate_group(g: Group) -> Operation:
             ri[k] = 0.0
             rm[k] = 0.0
             for m in extra:
-                exc += m
+                np.add(exc, m, out=exc)
             update()
 
     name = g.name
@@ -197,10 +197,10 @@ def apply_stimulus(built: Built, i: int) -> Operation:
     elif mode == "add":
         def step(t):
             if active(t):
-                act += values
+                np.add(act, values, out=act)
     else:
         def step(t):
             if active(t):
-                act *= values
+                np.multiply(act, values, out=act)
     return Operation(f"ApplyStimulus({s.group}, {mode})", {f"{s.group}.act"},
                      {f"{s.group}.act"}, step)

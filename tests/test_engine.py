@@ -14,7 +14,7 @@ from neurosim.build import build
 from neurosim.errors import SimulationError
 from neurosim.simulator import Simulator
 
-from . import _modules  # noqa: F401  (registers test.echo)
+import _modules  # noqa: F401  (registers test.echo)
 
 
 def sim_of(text: str, **kw) -> Simulator:
@@ -139,12 +139,16 @@ def test_episodes_end_by_module_and_timeout_and_reset():
 
 
 def test_reset_episode_zeroes_marked_groups_only():
-    sim = sim_of(EPI.replace("PERIOD", "5") + "      keep: {shape: 1, neuron: {type: "
-                 "linear_threshold, persistence: 1.0}}\nstimuli:\n  - {group: keep, mode: add, "
-                 "values: 1.0}\n")
-    sim.run(5)  # the episode ends after tick 4: b was integrating, keep was counting
+    text = EPI.replace("PERIOD", "5") + (
+        "      keep: {shape: 1, neuron: {type: linear_threshold, persistence: 1.0}}\n"
+        "connections:\n  - {source: a, target: b}\n  - {source: a, target: keep}\n")
+    sim = sim_of(text)
+    sim.run(4)  # ticks 1-3: b integrates a (1) and the module's echo of a (1); keep only a
+    assert sim.built.groups["b"].states["vm"][0] == 6.0
+    assert sim.built.groups["keep"].states["vm"][0] == 3.0
+    sim.run(1)  # tick 4 ends the episode: b (reset: episode) is zeroed, keep is not
     assert sim.built.groups["b"].states["vm"][0] == 0.0
-    assert sim.built.groups["keep"].states["act"][0] == 5.0
+    assert sim.built.groups["keep"].states["vm"][0] == 4.0
 
 
 def test_nan_stops_the_run_naming_group_state_tick():

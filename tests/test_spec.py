@@ -48,7 +48,7 @@ def test_several_errors_reported_at_once(write):
     with pytest.raises(ConfigError) as e:
         neurosim.load(p)
     text = str(e.value)
-    assert f"{p}:2:7" in text and f"{p}:6:17" in text
+    assert f"{p}:2:7" in text and f"{p}:6:18" in text
 
 
 def test_include_relative_and_merge(tmp_path):

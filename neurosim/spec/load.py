@@ -205,18 +205,32 @@ _COMPONENT_FIELDS = {
 }
 
 
+#: the type a component has when its mapping names none (IQR's defaults for new objects)
+DEFAULT_TYPES = {"neuron": "linear_threshold", "synapse": "fixed", "pattern": "all_to_all",
+                 "arborization": "rect", "delay": "uniform", "attenuation": "uniform"}
+
+
 def _expand_shorthands(data: dict) -> dict:
-    """``neuron: sigmoid`` means ``neuron: {type: sigmoid}`` (and likewise for components)."""
+    """``neuron: sigmoid`` means ``neuron: {type: sigmoid}``; a mapping without ``type`` gets
+    the default type (so ``--set connections.x.synapse.weight=0.5`` works on a default synapse).
+    """
+
+    def fill(holder: dict, key: str) -> None:
+        v = holder.get(key)
+        if isinstance(v, str):
+            holder[key] = {"type": v}
+        elif isinstance(v, dict) and "type" not in v:
+            v["type"] = DEFAULT_TYPES[key]
+
     for proc in (data.get("processes") or {}).values():
         if isinstance(proc, dict):
             for g in (proc.get("groups") or {}).values():
-                if isinstance(g, dict) and isinstance(g.get("neuron"), str):
-                    g["neuron"] = {"type": g["neuron"]}
+                if isinstance(g, dict):
+                    fill(g, "neuron")
     for c in data.get("connections") or []:
         if isinstance(c, dict):
             for f in _COMPONENT_FIELDS:
-                if isinstance(c.get(f), str):
-                    c[f] = {"type": c[f]}
+                fill(c, f)
     return data
 
 

@@ -282,10 +282,24 @@ def convert_errors(
             if "input" in err and not isinstance(err["input"], (dict, list)):
                 msg += f" (got {_describe(err['input'])})"
             out.append(ConfigError(msg, locate(positions, path, False, source), dotted))
-    # several union branches report the same place; keep the first message per key
+    return _best_per_key(out, [e["type"] for e in exc.errors()])
+
+
+def _best_per_key(errors: list[ConfigError], kinds: list[str]) -> list[ConfigError]:
+    """Keep one message per key, and drop union branches that merely disagree on the type.
+
+    A value checked against ``list[int] | int`` fails both branches; the useful message is the
+    branch that matched the type (e.g. "must be >= 1"), not "should be a valid list".
+    """
+    ranked = sorted(zip(errors, kinds), key=lambda ek: ek[1].endswith("_type"))
+    keys = [e.key or "" for e in errors]
     seen, unique = set(), []
-    for e in out:
-        if e.key not in seen:
-            seen.add(e.key)
-            unique.append(e)
-    return unique
+    for e, kind in ranked:
+        key = e.key or ""
+        deeper = any(k != key and k.startswith(key + ".") for k in keys)
+        if key in seen or (kind.endswith("_type") and deeper):
+            continue
+        seen.add(key)
+        unique.append(e)
+    order = {id(e): i for i, e in enumerate(errors)}
+    return sorted(unique, key=lambda e: order[id(e)])

@@ -123,7 +123,15 @@ def parse(text: str, path: str) -> tuple[Any, Positions]:
     return data, positions
 
 
+_PLAIN_TAGS = ("tag:yaml.org,2002:map", "tag:yaml.org,2002:seq")
+
+
 def _convert(loader: _Loader, node: yaml.Node, at: tuple, path: str, pos: Positions) -> Any:
+    if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)) and node.tag not in _PLAIN_TAGS:
+        raise ConfigError(
+            f"tag '{node.tag}' is not allowed; only plain YAML data is allowed "
+            "(no language-specific tags)", _loc(path, node.start_mark),
+            ".".join(map(str, at)) or None)
     if isinstance(node, yaml.MappingNode):
         loader.flatten_mapping(node)  # resolves YAML merge keys (<<)
         out: dict[str, Any] = {}

@@ -19,7 +19,7 @@ processes:
       ring:
         shape: [24, 1]
         topology: {type: rect, wrap_x: true}
-        neuron: {type: sigmoid, persistence: 0.5, midpoint: 0.9, slope: 1.0}
+        neuron: {type: sigmoid, persistence: 0.5, midpoint: 0.7, slope: 1.0}
       pool:
         shape: [1, 1]
         neuron: {type: linear_threshold, threshold: 0.0}
@@ -34,8 +34,7 @@ connections:
     target: ring
     pattern: {type: one_to_one}
     arborization: {type: rect, width: 3, height: 1}
-    attenuation: {type: gaussian, min: 0.0, max: 0.6, sigma: 1.0}
-    synapse: {type: fixed, weight: 0.35}
+    synapse: {type: fixed, weight: 0.6}
   - name: to_pool
     source: ring
     target: pool
@@ -44,7 +43,7 @@ connections:
     source: pool
     target: ring
     kind: inhibitory
-    synapse: {type: fixed, weight: 0.5}
+    synapse: {type: fixed, weight: 1.0}
 stimuli:
   - {group: input, mode: clamp, from_tick: 0, to_tick: 39,
      values: [0, 0, 0, 0, 0, 0, 0.6, 1.0, 0.6, 0, 0, 0, 0, 0, 0, 0, 0.5, 0.8, 0.5, 0, 0, 0, 0, 0]}

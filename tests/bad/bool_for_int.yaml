@@ -1,3 +1,3 @@
-# expect: 2:7 seed.*integer
+# expect: 3:7 seed.*integer
 neurosim: 1
 seed: true

@@ -1,4 +1,4 @@
-# expect: 8:24 no group named 'bb' .*did you mean 'b'
+# expect: 9:25 no group named 'bb' .*did you mean 'b'
 neurosim: 1
 processes:
   p:

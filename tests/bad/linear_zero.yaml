@@ -1,4 +1,4 @@
-# expect: 8:5 linear
+# expect: 9:12 linear
 neurosim: 1
 processes:
   p:

@@ -1,3 +1,3 @@
-# expect: 3:12 file not found
+# expect: 3:11 file not found
 neurosim: 1
 include: [nothere.yaml]

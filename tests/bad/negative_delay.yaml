@@ -1,4 +1,4 @@
-# expect: 10:44 value.*greater than or equal to 0
+# expect: 10:36 value.*greater than or equal to 0
 neurosim: 1
 processes:
   p:

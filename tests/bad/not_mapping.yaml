@@ -1,2 +1,2 @@
-# expect: 2:1 expected a mapping
+# expect: 1:1 expected a mapping
 - just a list

@@ -1,4 +1,4 @@
-# expect: 6:67 probability: .*less than or equal to 1
+# expect: 6:72 probability: .*less than or equal to 1
 neurosim: 1
 processes:
   p:

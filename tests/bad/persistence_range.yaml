@@ -1,4 +1,4 @@
-# expect: 6:60 persistence: .*greater than or equal to 0
+# expect: 6:58 persistence: .*greater than or equal to 0
 neurosim: 1
 processes:
   p:

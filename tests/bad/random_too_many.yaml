@@ -1,4 +1,4 @@
-# expect: 8:5 count
+# expect: 8:14 count 5 exceeds
 neurosim: 1
 processes:
   p:

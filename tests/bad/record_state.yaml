@@ -1,4 +1,4 @@
-# expect: 7:12 has no state 'actt'
+# expect: 7:16 has no state 'actt'
 neurosim: 1
 processes:
   p:

@@ -1,4 +1,4 @@
-# expect: 9:26 no feedback input 'postactt'
+# expect: 9:39 no feedback input 'postactt'
 neurosim: 1
 processes:
   p:

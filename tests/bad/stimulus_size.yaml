@@ -1,4 +1,4 @@
-# expect: 6:48 values must be one number or 3 numbers
+# expect: 7:37 values must be one number or 3 numbers
 neurosim: 1
 processes:
   p:

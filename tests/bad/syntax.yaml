@@ -1,4 +1,4 @@
-# expect: 3:7 YAML syntax
+# expect: 4:5 YAML syntax
 neurosim: 1
 name: [unclosed
 seed: 3

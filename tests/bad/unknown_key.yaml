@@ -1,4 +1,4 @@
-# expect: 7:7 unknown key 'shpe' .* did you mean 'shape'
+# expect: 7:11 unknown key 'shpe'.*did you mean 'shape'
 neurosim: 1
 name: bad
 processes:

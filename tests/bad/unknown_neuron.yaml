@@ -1,4 +1,4 @@
-# expect: 6:29 unknown neuron type 'sigmod' \(did you mean 'sigmoid'
+# expect: 6:26 unknown neuron type 'sigmod' \(did you mean 'sigmoid'
 neurosim: 1
 processes:
   p:

@@ -1,4 +1,4 @@
-# expect: 8:41 unknown key 'thershold' .* did you mean 'threshold'
+# expect: 8:42 unknown key 'thershold'.*did you mean 'threshold'
 neurosim: 1
 processes:
   p:

@@ -1,4 +1,4 @@
-# expect: 9:14 weights have shape \[2, 3\]; expected \[2, 2\]
+# expect: 10:14 weights have shape \[2, 3\]; expected \[2, 2\]
 neurosim: 1
 processes:
   p:

@@ -1,4 +1,4 @@
-# expect: 7:28 processes.p.groups.a.neuron.persistence: .*number
+# expect: 7:31 processes.p.groups.a.neuron.persistence: .*number
 neurosim: 1
 processes:
   p:

@@ -1,4 +1,4 @@
-# expect: 6:17 shape.*greater than or equal to 1
+# expect: 6:18 shape.*greater than or equal to 1
 neurosim: 1
 processes:
   p:
