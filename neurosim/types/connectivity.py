@@ -826,7 +826,9 @@ def _distinct_draws(n_pairs: int, count: int, n_cells: int, rng: np.random.Gener
     active = np.arange(n_pairs, dtype=np.int64)
     dense = n_pairs * n_cells <= _DENSE_SEEN_LIMIT
     seen_table = np.zeros(n_pairs * n_cells if dense else 0, dtype=bool)
-    seen_keys = np.empty(0, dtype=np.int64)
+    # Otherwise the accepted keys of each round, sorted: querying every chunk costs
+    # O(draws · log) per round, where merging them into one set would cost O(all) per round.
+    seen_chunks: list[np.ndarray] = []
     got_pair: list[np.ndarray] = []
     got_cell: list[np.ndarray] = []
     span = float(n_cells - 1)
@@ -842,10 +844,11 @@ def _distinct_draws(n_pairs: int, count: int, n_cells: int, rng: np.random.Gener
             new &= ~seen_table[key]
             seen_table[key[new]] = True
         else:
-            pos = np.minimum(np.searchsorted(seen_keys, key), max(len(seen_keys) - 1, 0))
-            if len(seen_keys):
-                new &= seen_keys[pos] != key
-            seen_keys = np.union1d(seen_keys, key[new])
+            for chunk in seen_chunks:
+                pos = np.minimum(np.searchsorted(chunk, key), len(chunk) - 1)
+                new &= chunk[pos] != key
+            if new.any():
+                seen_chunks.append(np.sort(key[new]))
         got_pair.append(dpair[new])
         got_cell.append(val[new])
         need -= np.bincount(dpair[new], minlength=n_pairs)
