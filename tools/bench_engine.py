@@ -55,7 +55,7 @@ record:
 
 def system_text(n: int, record: bool = False) -> str:
     k = max(1, min(100, n // 10))
-    return SYSTEM.format(n=n, k=k, w=0.5 / k, decay=DECAY, drive=DRIVE,
+    return SYSTEM.format(n=n, k=k, w=0.05 / k, decay=DECAY, drive=DRIVE,
                          record="{pop: [act]}" if record else "{}")
 
 

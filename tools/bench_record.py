@@ -8,7 +8,6 @@ without background recording of its act -> overhead in % of tick time.
 """
 import os, sys, tempfile, time
 import numpy as np, scipy.sparse as sp
-sys.path.insert(0, "/work/main")
 from neurosim.record import Recorder, Series
 
 def make_net(N, rng):
