@@ -109,4 +109,5 @@ def test_topologies_are_immutable_hashable_values():
         Topology.rect(2, 2).coords()[0, 0] = 5
     with pytest.raises(AttributeError):
         a.width = 4
-    assert "sparse" in repr(a) and repr(Topology.rect(2, 3, wrap_y=True)).startswith("Topology.rect")
+    assert "sparse" in repr(a)
+    assert repr(Topology.rect(2, 3, wrap_y=True)) == "Topology.rect(2, 3, wrap_y=True)"

@@ -20,11 +20,12 @@ round, see :class:`ArbRandom`), then one uniform per candidate cell for the
 used an unseeded global ``rand()``; only the distributions are reproduced, not the stream.
 
 Deviations from IQR, all where IQR crashes, hangs or reads garbage (``reference/iqr.md`` §8):
-a sub-population without cells, a region starting outside its group, ``ArbRandom`` with
-``count`` above the group size and ``one_to_one`` between groups of different sizes raise
-:class:`~neurosim.errors.BuildError`; a pair whose rounded end point is not a cell (possible
-only on sparse groups) is dropped; sparse groups filter arborizations by their sites only
-(IQR also compares x with the x *extent*, which loses sites when x_min > 1).
+a sub-population without cells, a region starting outside its group and ``ArbRandom`` with
+``count`` above the group size raise :class:`~neurosim.errors.BuildError` (so does
+``one_to_one``, not an IQR type, between groups of different sizes); a pair whose rounded end
+point is not a cell (possible only on sparse groups) is dropped; sparse groups filter
+arborizations by their sites only (IQR also compares x with the x *extent*, which loses sites
+when x_min > 1).
 """
 
 from __future__ import annotations
@@ -347,6 +348,9 @@ class PatternMapped(Pattern):
     Examples: 2→4 gives projection points 1.5 and 3.5 (RF post cells rint → 2 and 4); 4→2
     gives source points 1.5 and 3.5 around which the arborization is applied; equal sizes map
     cell k to cell k.
+
+    On a sparse group ``all`` uses the extents as W and H and, as in IQR, x' is relative to the
+    first *site*; a pair whose rounded end point is not a site is dropped by :func:`expand`.
     """
 
     class Params(BaseParams):
