@@ -235,7 +235,8 @@ def _expand_shorthands(data: dict) -> dict:
 
 
 def resolve(registry: reg.Registry, raw: dict | str, path: tuple, spec: SystemSpec,
-            errors: list, params_key: str | None = None) -> Component | None:
+            errors: list, params_key: str | None = None,
+            model_attr: str = "Params") -> Component | None:
     """Validate one ``{type: NAME, ...params}`` mapping against its registered type."""
     raw = {"type": raw} if isinstance(raw, str) else dict(raw)
     if "type" not in raw:
@@ -251,10 +252,11 @@ def resolve(registry: reg.Registry, raw: dict | str, path: tuple, spec: SystemSp
     if params_key is not None:
         raw = raw.get(params_key) or {}
         path = path + (params_key,)
+    model = getattr(cls, model_attr, cls.Params)
     try:
-        params = cls.Params.model_validate(raw, strict=True)
+        params = model.model_validate(raw, strict=True)
     except ValidationError as exc:
-        errors.extend(convert_errors(exc, cls.Params, path, spec._positions, spec._source))
+        errors.extend(convert_errors(exc, model, path, spec._positions, spec._source))
         return None
     check = getattr(cls, "check", None)
     msg = check(params) if check else None
@@ -282,7 +284,10 @@ def _resolve_components(spec: SystemSpec, errors: list) -> None:
     for i, c in enumerate(spec.connections):
         c._path = ("connections", i)
         for f, registry in _COMPONENT_FIELDS.items():
-            comp = resolve(registry, getattr(c, f), c._path + (f,), spec, errors)
+            # delay and attenuation functions validate against their role's ranges
+            attr = {"delay": "DelayParams", "attenuation": "AttenuationParams"}.get(f, "Params")
+            comp = resolve(registry, getattr(c, f), c._path + (f,), spec, errors,
+                           model_attr=attr)
             if comp is not None:
                 c._c[f] = comp
     _name_connections(spec.connections)

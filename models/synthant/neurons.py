@@ -1,0 +1,110 @@
+"""Plugin neuron types of the SyntheticAnt, for what IQR's standard types cannot express.
+
+* ``synthant.accumulator``: a perfect integrator with a reset gate, the heading-direction
+  accumulator (HDA) cell of spec §1.3 (Kubie & Fenton's accumulating head-direction cell).
+* ``synthant.product``: multiplicative gain modulation, act = gain · E · Mod, the operation of
+  the central-complex steering cells (CPU1 = CPU4 × TB1 in Stone et al. 2017) that turns a
+  target-vector population and the compass into a turn command.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+from pydantic import Field
+
+from neurosim.types.base import NeuronType, Params, Step
+from neurosim.types.neurons import Real
+from neurosim.types.registry import NEURONS
+
+
+@NEURONS.register("synthant.accumulator")
+class Accumulator(NeuronType):
+    r"""Accumulator with reset: the HDA cell.
+
+    Notes
+    -----
+    Per cell i and tick t::
+
+        v_i(t) = [Mod_i(t) < reset_level]·v_i(t−1) + exc_gain·E_i(t) − inh_gain·I_i(t)
+        a_i(t) = v_i(t)
+
+    A modulatory input at or above ``reset_level`` empties the cell (the input of that same tick
+    is still added, so no step is lost). Fed with ``odometry_code`` = Δs·(1 + cos(θ_c − φ_j))/2
+    and ``exc_gain: 2``, a population of N cells holds a_j = L + Σ Δs·cos(θ_c − φ_j), L the path
+    length since the reset, and decodes to the displacement with (2/N)·Σ_j a_j·u_j (the L term
+    cancels because Σ_j u_j = 0).
+    """
+
+    class Params(Params):
+        """Parameters of ``synthant.accumulator``."""
+
+        exc_gain: Real = Field(1.0, description="gain of the excitatory (integrated) input")
+        inh_gain: Real = Field(1.0, description="gain of the inhibitory input")
+        reset_level: Real = Field(0.5, description="Mod at or above this empties the cell")
+
+    states: ClassVar[tuple[str, ...]] = ("act",)
+    feedback: ClassVar[tuple[str, ...]] = ("act",)
+
+    @staticmethod
+    def make_step(p: Params, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
+        """Bind the state arrays and return the in-place update."""
+        e, i, m, a = s["exc_in"], s["inh_in"], s["mod_in"], s["act"]
+        ge, gi, level = p.exc_gain, p.inh_gain, p.reset_level
+        reset = np.empty(a.shape[0], dtype=bool)
+
+        def step() -> None:
+            np.greater_equal(m, level, out=reset)
+            a[reset] = 0.0
+            if ge != 1.0:
+                np.multiply(e, ge, out=e)
+            if gi != 1.0:
+                np.multiply(i, gi, out=i)
+            np.add(a, e, out=a)
+            np.subtract(a, i, out=a)
+
+        return step
+
+
+@NEURONS.register("synthant.product")
+class Product(NeuronType):
+    r"""Multiplicative gain field: the excitatory input gated by the modulatory input.
+
+    Notes
+    -----
+    Per cell i and tick t::
+
+        v_i(t) = gain·(E_i(t) − I_i(t))·Mod_i(t)
+        a_i(t) = v_i(t) if v_i(t) ≥ threshold, else 0
+
+    With a target population t_j on E and the compass population shifted by a quarter turn on
+    Mod, Σ_j a_j ∝ sin(φ_target − θ): the left-turn drive of the steering primitive (spec §1.2).
+    """
+
+    class Params(Params):
+        """Parameters of ``synthant.product``."""
+
+        gain: Real = Field(1.0, description="scale of the product")
+        threshold: Real = Field(-1e300, description="outputs below this are silenced")
+
+    states: ClassVar[tuple[str, ...]] = ("vm", "act")
+    feedback: ClassVar[tuple[str, ...]] = ("act",)
+
+    @staticmethod
+    def make_step(p: Params, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
+        """Bind the state arrays and return the in-place update."""
+        e, i, m, v, a = s["exc_in"], s["inh_in"], s["mod_in"], s["vm"], s["act"]
+        gain, th = p.gain, p.threshold
+        fire = np.empty(a.shape[0], dtype=bool)
+
+        def step() -> None:
+            np.subtract(e, i, out=v)
+            np.multiply(v, m, out=v)
+            if gain != 1.0:
+                np.multiply(v, gain, out=v)
+            np.greater_equal(v, th, out=fire)
+            a.fill(0.0)
+            np.copyto(a, v, where=fire)
+
+        return step
