@@ -47,6 +47,7 @@ class Group:
     topology: Topology
     states: dict[str, np.ndarray] = field(default_factory=dict)
     rings: np.ndarray | None = None  # (3, R, N): excitatory, inhibitory, modulatory
+    input_kinds: tuple[int, ...] = ()  # which of the three rings any connection feeds
     module_inputs: list[np.ndarray] = field(default_factory=list)
     rng: np.random.Generator | None = None
 
@@ -238,12 +239,15 @@ def _explicit_weights(spec: SystemSpec, c: ConnectionSpec, syn, n_pre: int, n_po
 
 def _size_rings(groups: dict[str, Group], connections: dict[str, Connection]) -> None:
     depth = {g: 0 for g in groups}
+    kinds: dict[str, set] = {g: set() for g in groups}
     for conn in connections.values():
         d = int(conn.delay.max()) + 1 if conn.n else 1
         depth[conn.target.name] = max(depth[conn.target.name], d)
+        kinds[conn.target.name].add(conn.kind)
     for name, g in groups.items():
         if depth[name]:
             g.rings = np.zeros((3, depth[name], g.size))
+            g.input_kinds = tuple(sorted(kinds[name]))
 
 
 def _build_modules(spec: SystemSpec, groups: dict[str, Group], seed: int) -> dict:

@@ -66,6 +66,10 @@ def parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("inspect", help="what is in a trace: groups, shapes, ticks, episodes")
     p.add_argument("trace", help="HDF5 trace file")
+
+    from . import plot
+
+    plot.add_parser(sub)
     return ap
 
 
@@ -183,4 +187,5 @@ def cmd_inspect(args) -> int:
 
 
 COMMANDS = {"run": cmd_run, "validate": cmd_validate, "schedule": cmd_schedule,
-            "inspect": cmd_inspect}
+            "inspect": cmd_inspect,
+            "plot": lambda args: __import__("neurosim.plot", fromlist=["cmd_plot"]).cmd_plot(args)}

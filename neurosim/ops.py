@@ -66,16 +66,18 @@ def integrate_group(g: Group) -> Operation:
                     np.add(exc, m, out=exc)
             update()
     else:
-        re, ri, rm = rings[0], rings[1], rings[2]
+        # only the input kinds some connection delivers are copied: the others stay 0
+        pairs = tuple((rings[k], (exc, inh, mod)[k]) for k in g.input_kinds)
+        clear_exc = bool(extra) and 0 not in g.input_kinds
 
         def step(t):
             k = t % depth
-            exc[:] = re[k]
-            inh[:] = ri[k]
-            mod[:] = rm[k]
-            re[k] = 0.0
-            ri[k] = 0.0
-            rm[k] = 0.0
+            for ring, dst in pairs:
+                row = ring[k]
+                dst[:] = row
+                row.fill(0.0)
+            if clear_exc:
+                exc.fill(0.0)
             for m in extra:
                 np.add(exc, m, out=exc)
             update()

@@ -294,3 +294,11 @@ def test_bit_identical_trace_in_another_process(root, tmp_path):
     with h5py.File(outs[0]) as a, h5py.File(outs[1]) as b:
         for name in ("groups/ring/act", "groups/ring/vm", "ticks"):
             np.testing.assert_array_equal(a[name][()], b[name][()])
+
+
+def test_module_input_with_only_inhibitory_connections_does_not_accumulate():
+    text = MOD.replace("stimuli:", """connections:
+  - {source: a, target: b, kind: inhibitory, synapse: {type: fixed, weight: 0.0}}
+stimuli:""").replace("to_tick: 0}", "to_tick: 5}")
+    b = trace(sim_of(text), 5, ["b"])["b"]
+    np.testing.assert_allclose(b[1:], [[2, 6]] * 4)
