@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import json
 from pathlib import Path
 from typing import Any
 
@@ -178,7 +179,7 @@ def validate(data: dict, pos: dict, source: str) -> SystemSpec:
     """Run the three validation passes on merged plain data."""
     data = _expand_shorthands(copy.deepcopy(data))
     try:
-        spec = SystemSpec.model_validate(data)
+        spec = _validate_strict(SystemSpec, data)
     except ValidationError as exc:
         raise ConfigErrors(convert_errors(exc, SystemSpec, (), pos, source)) from None
     spec._positions, spec._source, spec._data = pos, source, data
@@ -194,6 +195,12 @@ def validate(data: dict, pos: dict, source: str) -> SystemSpec:
     if errors:
         raise ConfigErrors(errors)
     return spec
+
+
+def _validate_strict(model, data):
+    """Validate YAML data strictly, as JSON: no silent coercion ("3" is not 3, true is not 1),
+    but YAML sequences do fill tuple fields (pydantic's strict Python mode would refuse them)."""
+    return model.model_validate_json(json.dumps(data, allow_nan=True), strict=True)
 
 
 _COMPONENT_FIELDS = {
@@ -254,7 +261,7 @@ def resolve(registry: reg.Registry, raw: dict | str, path: tuple, spec: SystemSp
         path = path + (params_key,)
     model = getattr(cls, model_attr, cls.Params)
     try:
-        params = model.model_validate(raw, strict=True)
+        params = _validate_strict(model, raw)
     except ValidationError as exc:
         errors.extend(convert_errors(exc, model, path, spec._positions, spec._source))
         return None
