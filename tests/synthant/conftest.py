@@ -3,6 +3,7 @@
 import sys
 from pathlib import Path
 
-MODELS = Path(__file__).resolve().parents[2] / "models"
-if str(MODELS) not in sys.path:
-    sys.path.insert(0, str(MODELS))
+ROOT = Path(__file__).resolve().parents[2]
+for path in (ROOT / "models", ROOT):
+    if str(path) not in sys.path:
+        sys.path.insert(0, str(path))

@@ -83,7 +83,7 @@ def test_arena_c_constraints(seed):
         assert ys.max() - ys.min() == pytest.approx(0.45)
         assert (ys.min() == 0.0) if k % 2 == 0 else (ys.max() == pytest.approx(1.2))
         assert ys.max() < 0.6 or ys.min() > 0.6
-    pos = dict(zip(lay.names, lay.positions))
+    pos = dict(zip(lay.names, lay.positions, strict=True))
     # middle pair 0.18 m off the line, away from the middle (upper) block
     np.testing.assert_allclose(pos["M1"], [1.4, 0.42])
     np.testing.assert_allclose(pos["M2"], [1.6, 0.42])
@@ -101,7 +101,7 @@ def test_arena_c_constraints(seed):
 
 def test_arena_c_middle_side_follows_the_blocks():
     lay = layout({"kind": "C", "first_obstacle_side": "upper"})
-    pos = dict(zip(lay.names, lay.positions))
+    pos = dict(zip(lay.names, lay.positions, strict=True))
     np.testing.assert_allclose(pos["M1"], [1.4, 0.78])
 
 
@@ -118,6 +118,9 @@ def test_explicit_layout_as_written():
     {"landmarks": [{"name": "A", "position": [1, 1]}, {"name": "A", "position": [2, 1]}]},
     {"obstacles": [[[0, 0], [1, 1], [1, 0], [0, 1]]]},  # self-intersecting
     {"obstacles": [[[0, 0], [1, 1]]]},
+    {"obstacles": [[[2.9, 1.0], [3.1, 1.0], [3.1, 1.2]]]},  # through the wall
+    {"landmarks": [{"name": "A", "position": [0.02, 1.0]}]},  # into the wall
+    {"feeder": [3.5, 1.0]},
 ])
 def test_explicit_layout_validation(bad):
     with pytest.raises(ValidationError):

@@ -1,0 +1,16 @@
+"""SyntheticAnt plugin for neurosim: the arena module and (later) the model's own types.
+
+The package is installed as ``synthant`` (source in ``models/synthant``) and announced through
+the ``neurosim.plugins`` entry point ``synthant = "synthant:register"``.
+"""
+
+from __future__ import annotations
+
+
+def register() -> None:
+    """Import the plugin's modules so that their types register themselves.
+
+    Importing is idempotent: registering the same class under its name again is allowed.
+    """
+    from . import arena  # noqa: F401  (registers "synthant.arena")
+    from . import plots  # noqa: F401
