@@ -379,6 +379,7 @@ def trajectory(trace: Trace, args: argparse.Namespace) -> Any:
     from matplotlib.collections import LineCollection
     from matplotlib.colors import BoundaryNorm, Normalize
     from matplotlib.lines import Line2D
+    from matplotlib.ticker import MaxNLocator
 
     _, geom, paths, landmarks = _load(trace, args)
     chosen = list(paths)
@@ -425,11 +426,15 @@ def trajectory(trace: Trace, args: argparse.Namespace) -> Any:
         ax.legend(handles=handles + marks, loc="upper left", bbox_to_anchor=(1.01, 1.0),
                   fontsize="small", frameon=False)
     else:
-        ax.legend(handles=marks, loc="upper center", bbox_to_anchor=(0.5, -0.14),
-                  ncol=len(marks), fontsize="small", frameon=False)
-        mappable = lc if by_time else ScalarMappable(norm=norm, cmap=cmap)
-        label = "time in episode (s)" if by_time else "episode"
-        fig.colorbar(mappable, ax=ax, label=label, shrink=0.8, pad=0.02)
+        fig.legend(handles=marks, loc="outside lower center", ncol=len(marks),
+                   fontsize="small", frameon=False)
+        if by_time:
+            fig.colorbar(lc, ax=ax, label="time in episode (s)", shrink=0.8, pad=0.02)
+        else:
+            cb = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="episode",
+                              shrink=0.8, pad=0.02)
+            cb.ax.yaxis.set_major_locator(MaxNLocator(nbins=8, integer=True))
+            cb.ax.minorticks_off()
     _suptitle(fig, trace, args, f"trajectories, {_describe(chosen)}")
     return fig
 
@@ -472,8 +477,8 @@ def density(trace: Trace, args: argparse.Namespace) -> Any:
     fig.colorbar(im, ax=ax, label="probability density (1/m\u00b2)", shrink=0.8, pad=0.02)
     removed = _removed_handle(landmarks)
     if removed:
-        ax.legend(handles=removed, loc="upper center", bbox_to_anchor=(0.5, -0.14),
-                  fontsize="small", frameon=False)
+        fig.legend(handles=removed, loc="outside lower center", fontsize="small",
+                   frameon=False)
     chosen = list(paths)
     smooth = f"\u03c3 = {sigma * 100:g} cm" if sigma > 0 else "unsmoothed"
     _suptitle(fig, trace, args, f"occupancy, {_describe(chosen)} ({len(xy)} positions, "
