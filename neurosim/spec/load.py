@@ -59,9 +59,14 @@ def read_system(path: Path, seen: tuple = (), where: Location | None = None) -> 
     path = Path(path)
     text = yamlio.read_text(path, where)
     data, pos = yamlio.parse(text, str(path))
+    return merge_includes(data, pos, str(path), path.parent, seen + (path.resolve(),))
+
+
+def merge_includes(data: Any, pos: dict, name: str, base: Path, seen: tuple = ()):
+    """Merge the ``include:`` files of parsed system data (paths relative to ``base``)."""
     if not isinstance(data, dict):
         raise ConfigError(f"expected a mapping of system keys, got {type(data).__name__}",
-                          Location(str(path), 1, 1))
+                          Location(name, 1, 1))
     includes = data.get("include", [])
     if isinstance(includes, str):
         includes = [includes]
@@ -73,10 +78,10 @@ def read_system(path: Path, seen: tuple = (), where: Location | None = None) -> 
         at = pos.get(("include", i), pos.get(("include",)))[1]
         if not isinstance(inc, str):
             raise ConfigError("an include entry must be a file path", at, f"include.{i}")
-        target = (path.parent / inc).resolve()
-        if target in seen or target == path.resolve():
+        target = (base / inc).resolve()
+        if target in seen:
             raise ConfigError(f"include cycle: {inc}", at, f"include.{i}")
-        sub, sub_pos = read_system(target, seen + (path.resolve(),), at)
+        sub, sub_pos = read_system(target, seen, at)
         sub.pop("include", None)
         merged = _merge(merged, sub, (), merged_pos, sub_pos)
     own = {k: v for k, v in data.items() if k != "include"}
@@ -167,11 +172,10 @@ def load(path: str | Path, overrides: list[str] | tuple = (), seed: int | None =
     return validate(data, pos, str(path))
 
 
-def loads(text: str, name: str = "<string>") -> SystemSpec:
-    """Validate a system given as YAML text (for tests and tools)."""
+def loads(text: str, name: str = "<string>", base: str | Path | None = None) -> SystemSpec:
+    """Validate a system given as YAML text (includes relative to ``base``, default the cwd)."""
     data, pos = yamlio.parse(text, name)
-    if not isinstance(data, dict):
-        raise ConfigError("expected a mapping of system keys", Location(name, 1, 1))
+    data, pos = merge_includes(data, pos, name, Path(base) if base is not None else Path.cwd())
     return validate(data, pos, name)
 
 
