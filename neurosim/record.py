@@ -214,8 +214,10 @@ class _Stream:
         self.ds = f.create_dataset(
             self.path,
             shape=(0, *self.shape),
-            maxshape=(None, *self.shape),
-            chunks=(self.chunk_rows, *self.shape),
+            maxshape=(None, *(n if n > 0 else None for n in self.shape)),
+            # HDF5 chunks need positive sizes: an empty row shape (e.g. an arena with no
+            # landmarks, rows of shape (0, 2)) gets chunk extents of 1 in the empty axes
+            chunks=(self.chunk_rows, *(max(1, n) for n in self.shape)),
             dtype=self.dtype,
             **opts,
         )

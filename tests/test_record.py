@@ -685,3 +685,17 @@ def test_any_sequence_of_calls_round_trips(n, block, chunk_cap, background, ops)
             assert [e["payload"]["i"] for e in tr.events()] == list(range(n_events))
             assert [e["index"] for e in tr.episodes] == list(range(n_episodes))
             np.testing.assert_array_equal(tr.module("m", "e")[:, 0], np.arange(n_episodes))
+
+
+def test_empty_row_shape_series(tmp_path):
+    """A per-episode series of shape (0, 2) (an arena without landmarks) records and reads."""
+    from neurosim.record import EpisodeSeries, Recorder
+    from neurosim.trace import Trace
+
+    rec = Recorder(tmp_path / "e.h5", {"system_name": "e"}, [],
+                   [EpisodeSeries("modules/arena/landmarks", (0, 2))])
+    rec.open()
+    rec.episode(0, 0, 9, "goal", {"modules/arena/landmarks": np.zeros((0, 2))})
+    rec.close()
+    with Trace(tmp_path / "e.h5") as tr:
+        assert tr.module("arena", "landmarks").shape == (1, 0, 2)
