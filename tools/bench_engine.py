@@ -137,20 +137,19 @@ def numba_loop(W, n):
 
 
 def nengo_loop(W, n):
+    """The same network in Nengo: RectifiedLinear rate neurons (gain 1, bias 0, so the rate is
+    max(J, 0)), J the output of the discrete filter v(t) = decay v(t-1) + u(t) applied to the
+    recurrent sparse transform and the drive: Nengo's native form of the leaky rate unit."""
     import nengo
 
+    filt = nengo.synapses.LinearFilter([1.0], [1.0, -DECAY], analog=False)
     with nengo.Network(seed=1) as net:
+        pop = nengo.Ensemble(n, 1, neuron_type=nengo.RectifiedLinear(), gain=np.ones(n),
+                             bias=np.zeros(n))
         drive = nengo.Node(np.full(n, DRIVE))
-        pop = nengo.Node(size_in=n, output=lambda t, x: np.maximum(x, 0))
-        # v = decay*v + W a + I as a Nengo Node with state is not native; the closest native
-        # form is a rate ensemble, which solves decoders. Keep the comparison honest: a Node
-        # network with a recurrent sparse transform, stepped by Nengo's simulator.
-        state = nengo.Node(size_in=n)
-        nengo.Connection(drive, state, synapse=None)
-        nengo.Connection(pop, state, transform=nengo.transforms.Sparse(
-            (n, n), init=W.tocoo()), synapse=0)
-        nengo.Connection(state, pop, synapse=nengo.synapses.LinearFilter([1], [1, -DECAY],
-                                                                         analog=False))
+        nengo.Connection(drive, pop.neurons, synapse=filt)
+        nengo.Connection(pop.neurons, pop.neurons, synapse=filt,
+                         transform=nengo.transforms.Sparse((n, n), init=W.tocoo()))
     sim = nengo.Simulator(net, dt=1.0, progress_bar=False, optimize=True)
     return lambda steps: sim.run_steps(steps)
 
