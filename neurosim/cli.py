@@ -17,6 +17,7 @@ from .errors import ConfigError, NeurosimError, SimulationError
 log = logging.getLogger("neurosim")
 
 EPILOG = """examples:
+  neurosim import-iqr Lego.iqr -o lego.yaml
   neurosim run systems/synthant.yaml -o traces/ant.h5 --seed 3
   neurosim run systems/examples/wta_ring.yaml --set ticks=500 --set seed=2
   neurosim validate systems/synthant.yaml
@@ -67,9 +68,10 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser("inspect", help="what is in a trace: groups, shapes, ticks, episodes")
     p.add_argument("trace", help="HDF5 trace file")
 
-    from . import plot
+    from . import iqr, plot
 
     plot.add_parser(sub)
+    iqr.add_parser(sub)
     return ap
 
 
@@ -186,6 +188,18 @@ def cmd_inspect(args) -> int:
     return 0
 
 
+def cmd_plot(args) -> int:
+    from . import plot
+
+    return plot.cmd_plot(args)
+
+
+def cmd_import_iqr(args) -> int:
+    from . import iqr
+
+    return iqr.cmd_import(args)
+
+
 COMMANDS = {"run": cmd_run, "validate": cmd_validate, "schedule": cmd_schedule,
             "inspect": cmd_inspect,
-            "plot": lambda args: __import__("neurosim.plot", fromlist=["cmd_plot"]).cmd_plot(args)}
+            "plot": cmd_plot, "import-iqr": cmd_import_iqr}
