@@ -1,18 +1,19 @@
 """Operations: each declares what it reads and writes and makes a closure for the hot loop.
 
 The simulator calls ``step(t)`` of every operation of a phase in a fixed order; all look-ups
-happen here, once, when the closure is made.
+happen here, once, when the closure is made. The arrays are those of :mod:`neurosim.build`:
+one pool of states in the global cell order, one input ring (R, 3, N) and ``modout``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 
-from .build import Built, Connection, Group
+from .build import INPUT_STATES, Batch, Built, Connection, LinearBlock
 from .errors import SimulationError
 
 try:  # y += A @ x without allocating; scipy's own kernel behind csr_matrix @ vector
@@ -47,93 +48,180 @@ def _matvec_add(m: sp.csr_matrix) -> Callable[[np.ndarray, np.ndarray], None]:
     return f
 
 
-def integrate_group(g: Group) -> Operation:
-    """IntegrateGroup: sum inputs (IQR §2.0), then the neuron type's update."""
-    s = g.states
-    neuron = g.spec.neuron_type
-    update = neuron.cls.make_step(neuron.params, s, g.rng)
-    exc, inh, mod = s["exc_in"], s["inh_in"], s["mod_in"]
-    extra = tuple(g.module_inputs)
-    rings = g.rings
-    depth = rings.shape[1] if rings is not None else 0
-    update = _naming_errors(update, g.name)
+def _ring_rows(built: Built, row0: int, n_rows: int) -> tuple[np.ndarray, ...]:
+    """Return the views ``ring[slot].ravel()[row0:row0 + n_rows]``, one per slot."""
+    flat = built.rings.reshape(built.rings.shape[0], -1)  # a view: rings is C-contiguous
+    return tuple(flat[s, row0:row0 + n_rows] for s in range(flat.shape[0]))
 
-    if rings is None:
+
+def read_inputs(built: Built, due: Sequence[Batch]) -> Operation:
+    """ReadInputs: the due groups take this tick's ring slot as their inputs; the slot is cleared.
+
+    Parameters
+    ----------
+    built : Built
+        The arrays.
+    due : sequence of Batch
+        The batches due at the ticks this operation runs at (one cycle position).
+
+    Returns
+    -------
+    Operation
+        Its step copies slot t mod R of every input kind into ``exc_in``/``inh_in``/``mod_in``
+        of the due cells (one copy per contiguous run of due cells: batches of one schedule
+        are adjacent), clears the slot for *all* cells (inputs reaching a group that is not
+        due are dropped) and adds the module outputs to ``exc_in``.
+    """
+    rings, inputs, modout = built.rings, built.inputs, built.modout
+    depth = rings.shape[0]
+    exc = inputs[0]
+    runs: list[list[int]] = []
+    for b in sorted(due, key=lambda b: b.cells.start):
+        if runs and runs[-1][1] == b.cells.start:
+            runs[-1][1] = b.cells.stop
+        else:
+            runs.append([b.cells.start, b.cells.stop])
+    copies = tuple((inputs[:, lo:hi], tuple(rings[s, :, lo:hi] for s in range(depth)))
+                   for lo, hi in runs)
+    groups = [g for b in due for g in b.groups]
+    fed = [g for g in groups if g.module_inputs]
+    adds = []
+    for lo, hi in runs:
+        inside = [g for g in fed if lo <= g.cells.start < hi]
+        if inside:
+            # One add over the span of the fed groups; the cells between them add modout's
+            # +0.0, which leaves every ring value unchanged (a ring slot, cleared to +0.0 and
+            # summed into, never holds -0.0).
+            a, z = min(g.cells.start for g in inside), max(g.cells.stop for g in inside)
+            adds.append((exc[a:z], modout[a:z]))
+    for g in fed:  # a second module port into the same group: IQR sums all module outputs
+        adds.extend((exc[g.cells], m) for m in g.module_inputs[1:])
+    adds = tuple(adds)
+    slots = tuple(rings[s] for s in range(depth))
+
+    if depth == 1:
+        pairs = tuple((dst, src[0]) for dst, src in copies)
+        slot = slots[0]
+
         def step(t):
-            if extra:
-                exc.fill(0.0)
-                for m in extra:
-                    np.add(exc, m, out=exc)
-            update()
+            for dst, src in pairs:
+                np.copyto(dst, src)
+            slot.fill(0.0)
+            for dst, m in adds:
+                np.add(dst, m, out=dst)
     else:
-        # only the input kinds some connection delivers are copied: the others stay 0
-        pairs = tuple((rings[k], (exc, inh, mod)[k]) for k in g.input_kinds)
-        clear_exc = bool(extra) and 0 not in g.input_kinds
-
         def step(t):
             k = t % depth
-            for ring, dst in pairs:
-                row = ring[k]
-                dst[:] = row
-                row.fill(0.0)
-            if clear_exc:
-                exc.fill(0.0)
-            for m in extra:
-                np.add(exc, m, out=exc)
-            update()
+            for dst, src in copies:
+                np.copyto(dst, src[k])
+            slots[k].fill(0.0)
+            for dst, m in adds:
+                np.add(dst, m, out=dst)
 
-    name = g.name
-    return Operation(f"IntegrateGroup({name})", {f"{name}.inputs"},
-                     {f"{name}.{st}" for st in s}, step)
+    n = len(groups)
+    name = f"ReadInputs({n} group{'s' * (n != 1)})" if n else "ClearInputs"
+    return Operation(name, {"rings", "modules.outputs"},
+                     {"rings"} | {f"{g.name}.{s}" for g in groups for s in INPUT_STATES}, step)
 
 
-def _naming_errors(update, name: str):
-    """Wrap a neuron step so that its SimulationErrors name the group (try costs nothing)."""
+def integrate_batch(b: Batch) -> Operation:
+    """IntegrateGroup(s): the neuron type's update over all cells of a batch in one call.
 
-    def step():
+    The inputs were summed by :func:`read_inputs` (IQR §2.0). A batch of several groups has
+    identical scalar parameters and draws no random numbers, so one ``make_step`` over the
+    concatenated cells computes exactly what one call per group would.
+    """
+    neuron = b.neuron
+    update = neuron.cls.make_step(neuron.params, b.states, b.rng)
+    names = [g.name for g in b.groups]
+    if len(names) == 1:
+        name = f"IntegrateGroup({names[0]})"
+        label = names[0]
+
+        def step(t):
+            try:  # costs nothing until something raises
+                update()
+            except SimulationError as exc:
+                raise SimulationError(f"group '{label}': {exc}") from None
+    else:
+        name = f"IntegrateGroups({neuron.type}: {', '.join(names)})"
+
+        def step(t):
+            try:
+                update()
+            except SimulationError as exc:
+                _raise_in_member(b, exc)
+
+    reads = {f"{g}.inputs" for g in names}
+    writes = {f"{g.name}.{s}" for g in b.groups for s in g.states}
+    return Operation(name, reads, writes, step)
+
+
+def _raise_in_member(b: Batch, exc: SimulationError) -> None:
+    """Re-run a failed batch update group by group, so the error names the group and its cell.
+
+    The built-in types check before they write (a failing tick leaves the states as they
+    were), so the group that raises again is the one whose cells caused the error.
+    """
+    for g in b.groups:
+        single = b.neuron.cls.make_step(b.neuron.params, g.states, g.rng)
         try:
-            update()
-        except SimulationError as exc:
-            raise SimulationError(f"group '{name}': {exc}") from None
+            single()
+        except SimulationError as inner:
+            raise SimulationError(f"group '{g.name}': {inner}") from None
+    names = ", ".join(g.name for g in b.groups)
+    raise SimulationError(f"groups {names}: {exc}") from None
 
-    return step
+
+def propagate_linear(built: Built, block: LinearBlock) -> Operation:
+    """PropagateLinear / PropagateConnection: linear synapses, one sparse product per delay.
+
+    Each term adds ``matrix @ act[cols]`` into the ring slot the synapses reach,
+    (t + 1 + delay) mod R, rows kind-major over the flat slot.
+    """
+    depth = built.rings.shape[0]
+    act = built.act
+    terms = []
+    for term in block.terms:
+        n_rows, n_cols = term.matrix.shape
+        x = act[term.col0:term.col0 + n_cols]
+        terms.append((1 + term.delay, _matvec_add(term.matrix), x,
+                      _ring_rows(built, term.row0, n_rows)))
+    if len(terms) == 1 and depth == 1:
+        _, f, x, (y,) = terms[0]
+
+        def step(t):
+            f(x, y)
+    else:
+        terms = tuple(terms)
+
+        def step(t):
+            for lag, f, x, ys in terms:
+                f(x, ys[(t + lag) % depth])
+
+    conns = [built.connections[n] for n in block.connections]
+    if block.fused:
+        (term,) = block.terms
+        n = len(conns)
+        name = f"PropagateLinear(delay {term.delay}: {n} connection{'s' * (n != 1)})"
+    else:
+        name = f"PropagateConnection({conns[0].name})"
+    return Operation(name, {f"{c.source.name}.act" for c in conns},
+                     {f"{c.target.name}.inputs" for c in conns}, step)
 
 
-def propagate_connection(c: Connection) -> Operation:
-    """PropagateConnection: synapse outputs of this tick into the target's input ring."""
+def propagate_connection(built: Built, c: Connection) -> Operation:
+    """PropagateConnection: a learning (non-linear) synapse's outputs into the target's ring."""
     syn = c.spec.component("synapse")
-    ring = c.target.rings[c.kind]
-    depth = ring.shape[0]
+    depth = built.rings.shape[0]
     pre_act = c.source.states["act"]
     reads = {f"{c.source.name}.act"} | {f"{c.target.name}.{s}" for s in c.feedback.values()}
     op = Operation(f"PropagateConnection({c.name})", reads,
                    {f"{c.target.name}.inputs", f"{c.name}.state"})
-    delays = np.unique(c.delay)
     if c.n == 0:
         op.step = lambda t: None
         return op
-    if syn.cls.linear:
-        w = c.states.get("weight", c.weight0) * c.gain
-        mats = []
-        for d in delays:
-            sel = c.delay == d
-            m = sp.csr_matrix((w[sel], (c.post[sel], c.pre[sel])),
-                              shape=(c.target.size, c.source.size))
-            m.sum_duplicates()
-            mats.append(((1 + int(d)), _matvec_add(m)))
-        if len(mats) == 1 and depth == 1:
-            f = mats[0][1]
-            row = ring[0]
-            op.step = lambda t: f(pre_act, row)
-        else:
-            mats = tuple(mats)
-
-            def step(t):
-                for lag, f in mats:
-                    f(pre_act, ring[(t + lag) % depth])
-            op.step = step
-        return op
-
+    rows = _ring_rows(built, c.kind * built.n_cells + c.target.cells.start, c.target.size)
     n = c.n
     x = np.zeros(n)
     out = np.zeros(n)
@@ -156,7 +244,7 @@ def propagate_connection(c: Connection) -> Operation:
                             for r in range(max_d + 1)])
             fb_reads.append((src, y[fb], None, hist, idx))
     sums = []
-    for d in delays:
+    for d in np.unique(c.delay):
         sel = c.delay == d
         m = sp.csr_matrix((c.gain[sel], (post[sel], np.flatnonzero(sel))),
                           shape=(c.target.size, n))
@@ -175,7 +263,7 @@ def propagate_connection(c: Connection) -> Operation:
                 np.take(hist.ravel(), idx[r], out=dst)
         update()
         for lag, f in sums:
-            f(out, ring[(t + lag) % depth])
+            f(out, rows[(t + lag) % depth])
 
     op.step = step
     return op

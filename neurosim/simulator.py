@@ -18,11 +18,18 @@ from pathlib import Path
 
 import numpy as np
 
-from .build import Built, schedule_cycle
+from .build import Built, LinearBlock, schedule_cycle
 from .errors import ConfigError, SimulationError
-from .ops import Operation, apply_stimulus, integrate_group, propagate_connection
+from .ops import (
+    Operation,
+    apply_stimulus,
+    integrate_batch,
+    propagate_connection,
+    propagate_linear,
+    read_inputs,
+)
 
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2  # 2: one pool in the batched layout, one ring for all groups
 
 
 class Simulator:
@@ -49,16 +56,19 @@ class Simulator:
         self.episodes: list[tuple[int, int, int, str]] = []
         self.recorder = None
         self._started = False
-        self.group_ops = [integrate_group(g) for g in built.groups.values()]
-        self.stim_ops = [apply_stimulus(built, i) for i in range(len(self.spec.stimuli))]
-        self.conn_ops = [propagate_connection(c) for c in built.connections.values()]
-        _check_writers(self.group_ops)
         self.cycle = schedule_cycle(built)
-        procs = self.spec.processes
-        self._due_groups = [
-            tuple(op.step for op, g in zip(self.group_ops, built.groups.values())
-                  if k % procs[g.process].every == procs[g.process].offset)
-            for k in range(self.cycle)]
+        self.group_ops = [integrate_batch(b) for b in built.batches]
+        _check_writers(self.group_ops)
+        due = [[b for b in built.batches if k % b.every == b.offset] for k in range(self.cycle)]
+        # one ReadInputs per cycle position: it runs every tick (it also clears the ring slot)
+        self.input_ops = [read_inputs(built, bs) for bs in due]
+        self.stim_ops = [apply_stimulus(built, i) for i in range(len(self.spec.stimuli))]
+        self.conn_ops = [propagate_linear(built, x) if isinstance(x, LinearBlock)
+                         else propagate_connection(built, x) for x in built.propagation]
+        by_batch = dict(zip(map(id, built.batches), self.group_ops, strict=True))
+        self._due_ops = [[self.input_ops[k]] + [by_batch[id(b)] for b in bs]
+                         for k, bs in enumerate(due)]
+        self._due_groups = [tuple(op.step for op in ops) for ops in self._due_ops]
         self._due_modules = [
             tuple(bm for bm in built.modules.values() if k % bm.every == bm.offset)
             for k in range(self.cycle)]
@@ -72,11 +82,10 @@ class Simulator:
     # --- the schedule ----------------------------------------------------------------------
 
     def schedule(self) -> list[tuple[int, list[str]]]:
-        """The resolved order of one cycle of the schedule: (tick, operation names) per tick."""
+        """Return the resolved order of one cycle of the schedule: (tick, operation names)."""
         rows = []
-        names = dict(zip((op.step for op in self.group_ops), (op.name for op in self.group_ops)))
         for k in range(self.cycle):
-            ops = [names[f] for f in self._due_groups[k]]
+            ops = [op.name for op in self._due_ops[k]]
             ops += [op.name for op in self.stim_ops]
             ops += [f"StepModule({bm.process}: {bm.module.type_name})"
                     for bm in self._due_modules[k]]
@@ -128,7 +137,8 @@ class Simulator:
         end = self.tick + ticks
         reported = self.tick
         status = "done"
-        with np.errstate(all="ignore"), _at_tick(self):  # the NaN guard reports; numpy need not warn
+        # the NaN guard reports; numpy need not warn
+        with np.errstate(all="ignore"), _at_tick(self):
             while self.tick < end:
                 t = self.tick
                 k = t % cycle
@@ -206,12 +216,12 @@ class Simulator:
 
     def reset_episode_state(self) -> None:
         """Zero the groups and restore the connections marked ``reset: episode``."""
+        rings = self.built.rings
         for g in self.built.groups.values():
             if g.spec.reset == "episode":
                 for arr in g.states.values():
                     arr.fill(0.0)
-                if g.rings is not None:
-                    g.rings.fill(0.0)
+                rings[:, :, g.cells] = 0.0  # its pending inputs
         for c in self.built.connections.values():
             if c.spec.reset == "episode":
                 for name, arr in c.states.items():
@@ -229,20 +239,22 @@ class Simulator:
                         f"non-finite value ({arr[cell]}) in group '{g.name}', state '{name}', "
                         f"cell {cell}, at tick {t}")
         # the sum overflowed although every value is finite: values beyond ~1e308/N
-        raise SimulationError(f"state values overflow (sum of all states is not finite) at tick {t}")
+        raise SimulationError(
+            f"state values overflow (sum of all states is not finite) at tick {t}")
 
     # --- checkpoints -----------------------------------------------------------------------
 
     def state(self) -> dict:
-        """The complete dynamic state (arrays are copies)."""
+        """Return the complete dynamic state (arrays are copies)."""
         b = self.built
         return {
             "version": CHECKPOINT_VERSION,
             "system": self.spec.name,
             "tick": self.tick, "episode": self.episode, "episode_start": self.episode_start,
             "episodes": list(self.episodes), "started": self._started,
+            "layout": b.layout,
             "pool": b.pool.copy(),
-            "rings": {n: g.rings.copy() for n, g in b.groups.items() if g.rings is not None},
+            "rings": b.rings.copy(),
             "group_rng": {n: g.rng.bit_generator.state for n, g in b.groups.items()},
             "connections": {n: {"states": {k: v.copy() for k, v in c.states.items()},
                                 "history": {k: v.copy() for k, v in c.history.items()}}
@@ -257,14 +269,16 @@ class Simulator:
     def set_state(self, st: dict) -> None:
         """Restore what :meth:`state` returned, in place (the operations stay bound)."""
         b = self.built
-        if st.get("version") != CHECKPOINT_VERSION or st.get("pool").shape != b.pool.shape:
+        # the layout names every view of the pool: a checkpoint of another system, or of a
+        # build with other batches (fuse=False), has the same pool size but not the same order
+        if (st.get("version") != CHECKPOINT_VERSION or st.get("layout") != b.layout
+                or st["pool"].shape != b.pool.shape or st["rings"].shape != b.rings.shape):
             raise ConfigError("checkpoint does not match this system (different build)")
         self.tick, self.episode = st["tick"], st["episode"]
         self.episode_start, self.episodes = st["episode_start"], list(st["episodes"])
         self._started = st["started"]
         np.copyto(b.pool, st["pool"])
-        for n, r in st["rings"].items():
-            np.copyto(b.groups[n].rings, r)
+        np.copyto(b.rings, st["rings"])
         for n, s in st["group_rng"].items():
             b.groups[n].rng.bit_generator.state = s
         for n, cs in st["connections"].items():

@@ -34,6 +34,14 @@ port                size           encoding
                                    per tick), 0 elsewhere. Default hues are never 0.
 ``camera_occupancy`` pixels        1 where a landmark or an obstacle is seen, 0 for the wall
                                    background.
+``camera_colour``   sectors x      retinotopic colour map, row-major ``[channels, sectors]``
+                    channels       (index ``k * sectors + s``): cell ``(s, k)`` = sum over
+                    [36 x 24]      the landmark pixels p of sector s of ``c_k(h_p)``, a von
+                                   Mises hue tuning centred at ``k / channels`` turns
+                                   (``colour_kappa`` [50]) normalised over k, so each landmark
+                                   pixel adds exactly 1. Sector s holds pixels
+                                   ``floor((i + 1/2) S / P) = s`` (10 deg; 17|18 straddle
+                                   ahead); channels are 15 deg of hue. 0 when nothing is seen.
 ``compass``         cells [8]      ``(1 + cos(theta_c - 2 pi j / N)) / 2`` in [0, 1], with
                                    ``theta_c = theta + N(0, noise^2)`` [2 deg]; decodes by the
                                    population vector.
@@ -67,7 +75,8 @@ Parameters (YAML ``params:``; every key optional, defaults from spec §1.1, §5 
               collision_slop: 1.0e-4, wall_thickness: 0.5}
     motor: {v_max: 0.15, omega_max: 2.0, speed_noise: 0.05, omega_noise: 0.05}
     proximity: {angles_deg: [0, 45, 90, 135, 180, 225, 270, 315], range: 0.10}
-    camera: {pixels: 180, fov_deg: 360, max_range: null, hue_noise_deg: 3.0}
+    camera: {pixels: 180, fov_deg: 360, max_range: null, hue_noise_deg: 3.0,
+             colour_sectors: 36, colour_channels: 24, colour_kappa: 50.0}
     compass: {cells: 8, noise_deg: 2.0}
     odometry: {noise: 0.05}
     odour: {sigma: 0.25, noise: 0.01, lateral: 0.03, forward: 0.0}
@@ -168,12 +177,22 @@ class CameraParams(Params):
     hue_noise_deg : float
         S.d. of the hue noise (deg), one draw per landmark per tick (spec §5: 3 deg). The
         adaptive layer should not add hue noise again.
+    colour_sectors : int
+        Sectors of ``camera_colour`` across the field of view, 36 (10 deg each).
+    colour_channels : int
+        Hue channels of ``camera_colour``, 24 (15 deg of hue each).
+    colour_kappa : float
+        Von Mises concentration of the hue tuning, 50: a landmark's mass sits in 2-3
+        adjacent channels (>= 96.7 % in the nearest two, >= 98.3 % in the best three).
     """
 
     pixels: int = Field(default=180, ge=1)
     fov_deg: float = Field(default=360.0, gt=0.0, le=360.0)
     max_range: PositiveFloat | None = None
     hue_noise_deg: NonNegativeFloat = 3.0
+    colour_sectors: int = Field(default=36, ge=1)
+    colour_channels: int = Field(default=24, ge=1)
+    colour_kappa: NonNegativeFloat = 50.0
 
 
 class CompassParams(Params):
@@ -340,6 +359,8 @@ class Arena(Module):
             "camera_landmark": Port(n_pix, "1 where a landmark is seen"),
             "camera_hue": Port(n_pix, "landmark hue / 2 pi, 0 elsewhere"),
             "camera_occupancy": Port(n_pix, "1 where a landmark or obstacle is seen"),
+            "camera_colour": Port(p.camera.colour_sectors * p.camera.colour_channels,
+                                  "[channels, sectors] hue tuning summed over landmark pixels"),
             "compass": Port(n_c, "(1 + cos(theta_c - phi_j)) / 2"),
             "odometry": Port(2, "[step length m, compass heading rad in [0, 2 pi)]"),
             "odometry_code": Port(n_c, "step * (1 + cos(theta_c - phi_j)) / 2"),
@@ -355,6 +376,9 @@ class Arena(Module):
         rays = np.concatenate([S.pixel_angles(n_pix, fov), np.deg2rad(p.proximity.angles_deg)])
         self._dirs_local = S.unit_vectors(rays)
         self._n_pix = n_pix
+        cam = p.camera
+        self._colour = (S.pixel_sectors(n_pix, cam.colour_sectors), cam.colour_sectors,
+                        cam.colour_channels, cam.colour_kappa)
         oa, ob, _ = S.polygon_edges(self.layout.obstacles)
         self._obstacle_edges = S.Segments(oa, ob)
         self._n_obstacle_edges = len(oa)
@@ -568,6 +592,8 @@ class Arena(Module):
         S.camera_image(key[:, :P], t_ob[:, :P], hue, self._max_range,
                        out=(ports["camera_landmark"], ports["camera_hue"],
                             ports["camera_occupancy"]))
+        S.camera_colour(ports["camera_landmark"], ports["camera_hue"], *self._colour,
+                        out=ports["camera_colour"])
 
         # proximity: the walls (behind everything, so only these rays need them), obstacles,
         # and the exact depth of landmarks only when one is within reach of a ray (rare)

@@ -355,6 +355,98 @@ def camera_image(
     return lm, hue_img, occ
 
 
+def pixel_sectors(pixels: int, sectors: int) -> np.ndarray:
+    """Sector of each camera pixel: ``floor((i + 1/2) sectors / pixels)``.
+
+    Sectors split the field of view into ``sectors`` equal parts in the pixels' order (sector
+    0 starts just clockwise of straight back for the 360 deg camera, counter-clockwise on);
+    a pixel belongs to the sector holding its centre ray. 180 pixels and 36 sectors give 5
+    pixels (10 deg) per sector, and sectors 17 | 18 straddle straight ahead.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(pixels,)`` intp sector indices in ``[0, sectors)``.
+    """
+    return np.floor((np.arange(pixels) + 0.5) * (sectors / pixels)).astype(np.intp)
+
+
+def hue_tuning(hue, channels: int, kappa: float) -> np.ndarray:
+    """Von Mises hue tuning of ``channels`` cells, L1-normalised per hue.
+
+    ``c_k(h) = exp(kappa (cos(2 pi (h - k/K)) - 1)) / sum_j exp(kappa (cos(2 pi (h - j/K)) - 1))``
+    with ``h`` in turns and channel ``k`` centred at ``k/K`` turns: each hue contributes
+    exactly 1 in total. (The ``- 1`` keeps the exponent <= 0, so nothing overflows.)
+
+    Parameters
+    ----------
+    hue : array_like
+        ``(n,)`` hues as fractions of a turn.
+    channels : int
+        Number of channels ``K``.
+    kappa : float
+        Concentration; 50 puts >= 96.7 % of a hue's mass in its two nearest channels and
+        >= 98.3 % in the best three adjacent ones (15 deg channels).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n, K)`` tuning values, rows summing to 1.
+    """
+    h = np.asarray(hue, dtype=float).reshape(-1, 1)
+    c = h - np.arange(channels) / channels
+    c *= TWO_PI
+    np.cos(c, out=c)
+    c -= 1.0
+    c *= kappa
+    np.exp(c, out=c)
+    c /= c.sum(axis=1, keepdims=True)
+    return c
+
+
+def camera_colour(landmark: np.ndarray, hue: np.ndarray, sector: np.ndarray, sectors: int,
+                  channels: int, kappa: float, out: np.ndarray | None = None) -> np.ndarray:
+    """Retinotopic colour map: the hue tuning of the landmark pixels summed per sector.
+
+    Cell ``(s, k)`` (flat index ``k * sectors + s``, i.e. row-major ``[channels, sectors]``
+    with the sector along x) is ``sum over landmark pixels p in sector s of c_k(h_p)``
+    (:func:`hue_tuning`). Each landmark pixel contributes exactly 1, so a sector's column
+    sums to its number of landmark pixels and the whole map to the landmark pixel count.
+    Only the landmark pixels are evaluated, with one ``bincount``.
+
+    Parameters
+    ----------
+    landmark : numpy.ndarray
+        ``(P,)`` landmark mask of the camera (:func:`camera_image`).
+    hue : numpy.ndarray
+        ``(P,)`` hue image in turns (0 where no landmark is seen).
+    sector : numpy.ndarray
+        ``(P,)`` sector of each pixel (:func:`pixel_sectors`).
+    sectors, channels : int
+        Map size.
+    kappa : float
+        Tuning concentration.
+    out : numpy.ndarray, optional
+        ``(channels * sectors,)`` array to write into.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(channels * sectors,)`` map, all zero when no landmark is seen.
+    """
+    n = sectors * channels
+    if out is None:
+        out = np.zeros(n)
+    idx = np.flatnonzero(landmark)
+    if len(idx) == 0:
+        out.fill(0.0)
+        return out
+    c = hue_tuning(hue[idx], channels, kappa)
+    bins = sector[idx][:, None] + np.arange(0, n, sectors)
+    out[:] = np.bincount(bins.ravel(), weights=c.ravel(), minlength=n)
+    return out
+
+
 def odour_concentration(points, feeder, sigma: float):
     """Odour field ``C(x) = exp(-|x - x_f|^2 / (2 sigma^2))`` at ``points`` ``(..., 2)``."""
     d = np.asarray(points, dtype=float) - np.asarray(feeder, dtype=float)
