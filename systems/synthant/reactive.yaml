@@ -26,8 +26,11 @@ processes:
         neuron: {type: sigmoid, midpoint: 0.15, slope: 15.0}
       avoid_turn:
         shape: [2, 1]
-        doc: "[left, right]: turn away from the nearer side; straight ahead turns left"
-        neuron: {type: linear_threshold}
+        doc: >-
+          [left, right]: turn away from the nearer side; straight ahead turns left. The two
+          cells inhibit each other and persist, so a symmetric reading (a corner) still gives
+          one decisive turn that lasts until the way is free (spec §10: keep the last sign)
+        neuron: {type: linear_threshold, persistence: 0.5, clip: true, vm_min: -1.0, vm_max: 1.0}
       chemo_on:
         shape: 1
         doc: "1 when the mean odour exceeds C_det = 0.05 (sum of the pair > 0.1)"
@@ -65,6 +68,11 @@ connections:
     target: avoid_turn
     weights: [[4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 4.0, 6.0],
               [0.0, 6.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0]]
+  - {name: avoid_compete, source: avoid_turn, target: avoid_turn, kind: inhibitory,
+     weights: [[0.0, 2.0], [2.0, 0.0]]}
+  - {name: blocked_ahead, source: prox, target: motor, kind: inhibitory,
+     synapse: {type: fixed, weight: 3.0},
+     pattern: {type: tuples, tuples: [{source: [[1, 1]], target: [[1, 1]]}]}}
   - {name: avoid_steer, source: avoid_turn, target: motor, pattern: {type: tuples, tuples: [
        {source: [[1, 1]], target: [[3, 1]]}, {source: [[2, 1]], target: [[4, 1]]}]}}
   - {name: forward, source: cruise, target: motor,
