@@ -2,7 +2,7 @@
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
-SYSTEM ?= systems/examples/wta_ring.yaml
+SYSTEM ?= systems/synthant.yaml
 TRACE  ?= traces/$(basename $(notdir $(SYSTEM))).h5
 
 .PHONY: run test test-slow lint bench clean
