@@ -54,6 +54,28 @@ def _ring_rows(built: Built, row0: int, n_rows: int) -> tuple[np.ndarray, ...]:
     return tuple(flat[s, row0:row0 + n_rows] for s in range(flat.shape[0]))
 
 
+def _received(built: Built) -> np.ndarray:
+    """Return the (3, N) mask of the input kinds any connection (or, for exc, module) feeds."""
+    recv = np.zeros((3, built.n_cells), dtype=bool)
+    for c in built.connections.values():
+        if c.n:
+            recv[c.kind, c.target.cells] = True
+    for g in built.groups.values():
+        if g.module_inputs:
+            recv[0, g.cells] = True
+    return recv
+
+
+def _box(recv: np.ndarray, lo: int, hi: int) -> tuple[slice, slice] | None:
+    """Return (kinds, cells) of the smallest box of ``recv[:, lo:hi]`` holding every True."""
+    sub = recv[:, lo:hi]
+    kinds, cells = np.flatnonzero(sub.any(axis=1)), np.flatnonzero(sub.any(axis=0))
+    if not len(kinds):
+        return None
+    return (slice(int(kinds[0]), int(kinds[-1]) + 1),
+            slice(lo + int(cells[0]), lo + int(cells[-1]) + 1))
+
+
 def read_inputs(built: Built, due: Sequence[Batch]) -> Operation:
     """ReadInputs: the due groups take this tick's ring slot as their inputs; the slot is cleared.
 
@@ -67,22 +89,27 @@ def read_inputs(built: Built, due: Sequence[Batch]) -> Operation:
     Returns
     -------
     Operation
-        Its step copies slot t mod R of every input kind into ``exc_in``/``inh_in``/``mod_in``
-        of the due cells (one copy per contiguous run of due cells: batches of one schedule
-        are adjacent), clears the slot for *all* cells (inputs reaching a group that is not
-        due are dropped) and adds the module outputs to ``exc_in``.
+        Its step copies slot t mod R into ``exc_in``/``inh_in``/``mod_in`` of the due cells,
+        clears the slot for *all* cells (inputs reaching a group that is not due are dropped)
+        and adds the module outputs to ``exc_in``. A copy covers one contiguous run of due
+        cells (batches of one schedule are adjacent), cut down to the box of kinds and cells
+        that anything feeds: the rest of the ring is never written, and input kinds a group
+        does not receive stay 0 (IQR), so a large group without inputs costs nothing.
     """
     rings, inputs, modout = built.rings, built.inputs, built.modout
     depth = rings.shape[0]
     exc = inputs[0]
+    recv = _received(built)
     runs: list[list[int]] = []
     for b in sorted(due, key=lambda b: b.cells.start):
         if runs and runs[-1][1] == b.cells.start:
             runs[-1][1] = b.cells.stop
         else:
             runs.append([b.cells.start, b.cells.stop])
-    copies = tuple((inputs[:, lo:hi], tuple(rings[s, :, lo:hi] for s in range(depth)))
-                   for lo, hi in runs)
+    boxes = [box for lo, hi in runs if (box := _box(recv, lo, hi)) is not None]
+    copies = tuple((inputs[k, c], tuple(rings[s, k, c] for s in range(depth))) for k, c in boxes)
+    whole = _box(recv, 0, built.n_cells)
+    clears = tuple(() if whole is None else (rings[(s, *whole)],) for s in range(depth))
     groups = [g for b in due for g in b.groups]
     fed = [g for g in groups if g.module_inputs]
     adds = []
@@ -97,16 +124,16 @@ def read_inputs(built: Built, due: Sequence[Batch]) -> Operation:
     for g in fed:  # a second module port into the same group: IQR sums all module outputs
         adds.extend((exc[g.cells], m) for m in g.module_inputs[1:])
     adds = tuple(adds)
-    slots = tuple(rings[s] for s in range(depth))
 
     if depth == 1:
         pairs = tuple((dst, src[0]) for dst, src in copies)
-        slot = slots[0]
+        clear = clears[0]
 
         def step(t):
             for dst, src in pairs:
                 np.copyto(dst, src)
-            slot.fill(0.0)
+            for slot in clear:
+                slot.fill(0.0)
             for dst, m in adds:
                 np.add(dst, m, out=dst)
     else:
@@ -114,7 +141,8 @@ def read_inputs(built: Built, due: Sequence[Batch]) -> Operation:
             k = t % depth
             for dst, src in copies:
                 np.copyto(dst, src[k])
-            slots[k].fill(0.0)
+            for slot in clears[k]:
+                slot.fill(0.0)
             for dst, m in adds:
                 np.add(dst, m, out=dst)
 

@@ -38,6 +38,10 @@ class NeuronType:
     feedback: ClassVar[tuple[str, ...]] = ("act",)
     #: whether the step draws random numbers (a per-group stream is passed)
     uses_rng: ClassVar[bool] = False
+    #: whether each cell's update depends only on that cell: groups of such a type with equal
+    #: parameters are updated together in one call; a type that mixes cells (a normalisation
+    #: over its group, say) sets this to False
+    elementwise: ClassVar[bool] = True
 
     @classmethod
     def all_states(cls) -> tuple[str, ...]:

@@ -121,8 +121,9 @@ def _make_integrate(p: BaseParams, e: np.ndarray, i: np.ndarray, v: np.ndarray) 
             np.multiply(v, prs, out=v)
         np.add(v, e, out=v)
         np.subtract(v, i, out=v)
-        if clip:
-            np.clip(v, lo, hi, out=v)
+        if clip:  # maximum/minimum: the same values as np.clip at a third of its call cost
+            np.maximum(v, lo, out=v)
+            np.minimum(v, hi, out=v)
 
     return integrate
 
