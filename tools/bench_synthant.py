@@ -73,8 +73,9 @@ def breakdown(system: Path, ticks: int, tmp: Path) -> dict[str, float]:
         m = bm.module
         if hasattr(m, "world") and hasattr(m, "_sense"):
             m._sense = _timed(m._sense, acc, "sensors")
-            drive = m.world.drive
-            m.world.drive = _timed(drive, acc, "physics")
+            # the arena rebuilds its world every episode: time the class's method
+            world_cls = type(m.world)
+            world_cls.drive = _timed(world_cls.drive, acc, "physics")
         m.step = _timed(m.step, acc, "module other")
     t0 = time.perf_counter()
     sim.run(ticks, rec)

@@ -183,7 +183,8 @@ class CameraParams(Params):
         Hue channels of ``camera_colour``, 24 (15 deg of hue each).
     colour_kappa : float
         Von Mises concentration of the hue tuning, 50: a landmark's mass sits in 2-3
-        adjacent channels (>= 96.7 % in the nearest two, >= 98.3 % in the best three).
+        adjacent channels (>= 98.3 % in the best three; 73 % in the nearest one for a hue on
+        a channel centre, 2 x 48.4 % for a hue between two).
     """
 
     pixels: int = Field(default=180, ge=1)

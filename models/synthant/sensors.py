@@ -385,8 +385,9 @@ def hue_tuning(hue, channels: int, kappa: float) -> np.ndarray:
     channels : int
         Number of channels ``K``.
     kappa : float
-        Concentration; 50 puts >= 96.7 % of a hue's mass in its two nearest channels and
-        >= 98.3 % in the best three adjacent ones (15 deg channels).
+        Concentration; with 24 channels (15 deg) 50 puts >= 98.3 % of a hue's mass in the
+        best three adjacent channels (99.8 % for a hue on a channel centre, which keeps 73 %;
+        2 x 48.4 % for a hue between two channels).
 
     Returns
     -------

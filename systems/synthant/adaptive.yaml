@@ -1,57 +1,61 @@
-# Adaptive layer of the SyntheticAnt (spec §1.4, §1.1, §10 F0): landmark identity, apparent
-# size (range), bearing and the encounter event, from the arena's colour camera. Built-in
+# Adaptive layer of the SyntheticAnt (spec §1.4, §1.1, §5): landmark identity, apparent size
+# (range), bearing and the encounter event, from the arena's colour camera, in built-in
 # neuron types only.
 #
-# Input: cam_colour (world.yaml), 36 x 24 = [sector x, hue channel y]: cell (s, k) is the sum
+# Input: cam_colour (world.yaml), 36 x 24 = [sector x, hue channel y]. Cell (s, k) is the sum
 # over the landmark pixels p of sector s of c_k(h_p), a von Mises hue tuning (kappa 50)
-# normalised over k. So one landmark pixel adds exactly 1, a landmark of N pixels adds N to
-# the map, and its mass sits in the 2-3 channels nearest its hue: >= 96.7 % in the nearest
-# two and >= 98.3 % in the best three adjacent ones, whatever the hue (channels are 15 deg of
-# hue, landmark hues 36 deg apart in arena A). Hue noise (3 deg per landmark per tick) is
-# already in the camera. Notation below: m_k = sum_s cam(s, k), the mass of channel k, and
-# W_k = m_(k-1) + m_k + m_(k+1), a three-channel window (channels wrap: 23 | 0).
+# normalised over k: one landmark pixel adds exactly 1, and a landmark's mass sits in the 2-3
+# channels nearest its hue (>= 98.3 % in the best three adjacent ones, whatever the hue:
+# 73 % + 2 x 13.3 % for a hue on a channel centre, 2 x 48.4 % + 2 x 1.7 % between two). Channels are 15 deg of hue apart (arena A's hues 36 deg).
+# Hue noise (3 deg per landmark per tick) is already in the camera; nothing adds more.
+# Notation: m_k = sum_s cam(s, k), the mass of channel k; W_k = m_(k-1) + m_k + m_(k+1), a
+# three-channel window; channels wrap (23 | 0).
 #
-# Outputs (names used by the rest of the model; every channel group is [1, 24], flat index =
+# Outputs (names used by the rest of the model; the channel groups are [1, 24], flat index =
 # hue channel k, centred at k * 15 deg of hue):
 #   identity       1 on the winning hue channel of each visible landmark, 0 elsewhere
-#   landmark_size  W_k at the winners: the landmark's size in pixels (2 deg each), i.e. the
-#                  range code rho = R / sin(size * 1 deg), R = 0.04 m
+#   landmark_size  W_k where identity_k: that landmark's size in pixels (2 deg each), the
+#                  range code: rho = R / sin(size * 1 deg), R = 0.04 m
 #   encounter      1 while the nearest landmark is within r_det = 0.30 m, with hysteresis
-#   encounter_id   1 on the identity (identities) of the landmark(s) of the current encounter
-#   bearing        [36, 1] sectors: the pixels of the encountered landmark per 10-deg sector
-#                  (sector 0 just clockwise of straight back, counter-clockwise on, 17 | 18
-#                  straddle ahead), 0 when there is no encounter
+#   encounter_id   1 on the identity of the landmark of the current encounter
+#   bearing        [36, 1], sectors: pixels of the encountered landmark per 10-deg sector
+#                  (egocentric: sector 0 just clockwise of straight back, counter-clockwise
+#                  on, 17 | 18 straddle ahead, 27 is 90 deg left); 0 without an encounter
 #
-# Latency (ticks after the camera group; the camera group itself is one tick after the pose):
-# hue_order, landmark_present, near_* +1, identity and encounter +2, landmark_size +1 for the
-# window (gated by identity), encounter_id +3, bearing +6.
+# Latency, in ticks after the camera group (which shows the pose of the previous tick):
+# landmark_size 1 (its window), identity and encounter 2, encounter_id 3, bearing 6. A new
+# landmark gets its identity only after 27 ticks in view (see landmark_settled).
 #
-# Encounter geometry. A landmark of radius R = 0.04 m at centre distance d covers
+# Encounter geometry. A landmark of radius R = 0.04 m at centre distance d spans
 # w(d) = 2 asin(R / d) / 2 deg pixel widths, and a pixel counts if its centre ray hits, so the
-# pixel count is floor(w) or ceil(w) depending on where the pixel grid falls:
-#   w(r_det = 0.30) = 7.66 px  ->  on at >= 8 px:  d in (R/sin 8 deg, R/sin 7 deg] = (0.287, 0.328]
-#   w(0.35)         = 6.56 px  ->  off at <= 6 px: d in (R/sin 7 deg, R/sin 6 deg] = (0.328, 0.383]
-# i.e. thresholds 7.66 (on) and 6.56 (hold) on the window mass, which the best window of a
-# landmark reaches within 1.7 %: 8 px give >= 7.87 > 7.66, 7 px lie in [6.88, 7.0] (hold, no
-# new onset), 6 px give <= 6.0 < 6.56. Since the count at one distance varies by one pixel
-# at most, a count of 8 can never follow a count of 6 while the robot moves away: one pass
-# is one on-period, hue noise or not (only the best window counts, and every hue has one).
+# count is floor(w) or ceil(w), depending on where the pixel grid falls:
+#   w(r_det = 0.30)  = 7.66 px -> on at >= 8 px:  d in (R/sin 8 deg, R/sin 7 deg] = (0.287, 0.328]
+#   w(r_det + 0.05)  = 6.56 px -> off at <= 6 px: d in (R/sin 7 deg, R/sin 6 deg] = (0.328, 0.383]
+# These are the thresholds 7.66 (on) and 6.56 (hold) on the window mass, which the best
+# window of a landmark reaches to within 1.7 %: 8 px give >= 7.87, 7 px lie in [6.88, 7.0]
+# (hold, but no onset), 6 px give <= 6.0. At one distance the count varies by one pixel at
+# most, so a count of 8 cannot follow a count of 6 while the robot moves away: one pass is
+# one on-period, with or without hue noise (only the best window counts, and every hue has
+# one).
 #
-# Identity. Channel k wins when its (leaky-averaged) mass is a local maximum over the hue
-# ring, with ties broken by one comparator per pair of neighbours (P_k = [m_k >= m_(k+1)]:
+# Identity. Channel k wins when its leaky-averaged mass is a local maximum over the hue ring,
+# with ties broken by one comparator per pair of neighbours (P_k = [mbar_k >= mbar_(k+1)]:
 # k is a local maximum iff P_k = 1 and P_(k-1) = 0), so a landmark whose mass splits evenly
-# over two channels still gets exactly one winner, and landmarks whose hues are >= 3 channels
-# (45 deg) apart keep one winner each. The winner then holds while the local maximum stays
-# within one channel of it (hue noise moves it by one channel at most), and blocks its two
-# neighbours; it lets go when the landmark is gone. Averaging the comparator input over
-# ~10 ticks (persistence 0.9) cuts the hue noise seen by the competition from 3 deg to about
-# 0.7 deg, so the winner is the channel nearest the landmark's true hue unless that hue lies
-# within ~1 deg of a channel boundary; then either neighbour may win on a pass, and holds.
+# over two channels still has exactly one winner, and landmarks whose hues are >= 3 channels
+# (45 deg) apart keep one winner each. A winner holds while the maximum stays within one
+# channel of it (hue noise moves it by one channel at most), blocks its two neighbours, and
+# lets go when the landmark's mass has gone. A new winner may start only after the landmark
+# has been in view for 27 ticks, when hue_order has averaged ~20 hue samples (3 deg noise ->
+# ~0.7 deg): the winner is then the channel nearest the true hue unless that lies within
+# ~0.5 deg of a channel boundary (measured: 12 of 12 passes with noise at 1 deg from the
+# boundary, 11 of 12 at 0.5 deg), and it holds for as long as the landmark stays in view.
 #
-# Limits: two landmarks 1-2 channels apart in hue share a winner; two landmarks at the hold
-# size or nearer during one encounter are both marked in encounter_id; landmark_size is the
-# window at the winner, exact to 1.7 % while the hue is within half a channel of the winner
-# (hue noise can lower it by up to ~10 % for a tick when the winner is held off-centre).
+# Binary gates are integrate_fire cells with threshold 0.5 (a condition "x >= c" is wired as
+# x - (c - 0.5) with a bias), so that they share one parameter set and run as one batch.
+#
+# Limits: landmarks 1-2 channels apart in hue share a winner; two landmarks at the hold size
+# or nearer during one encounter are both marked in encounter_id; landmark_size is W at the
+# winner, within 1.7 % of the pixel count while the hue is within half a channel of it.
 processes:
   adaptive:
     groups:
@@ -63,33 +67,41 @@ processes:
         shape: [1, 24]
         topology: {type: rect, wrap_y: true}
         doc: "P_k = 1 iff mbar_k >= mbar_(k+1): neighbouring channel masses, leaky-averaged"
-        # v <- 0.9 v + m_k - m_(k+1): v is (10x) the difference of the leaky averages of
-        # the two masses, its sign the comparison; threshold 0 makes a tie count for k
-        neuron: {type: integrate_fire, persistence: 0.9, threshold: 0.0}
+        # v <- 0.95 v + m_k - m_(k+1): v is (20x) the difference of the leaky averages of
+        # the two masses (over ~20 ticks), its sign the comparison; a tie counts for k
+        neuron: {type: integrate_fire, persistence: 0.95, threshold: 0.0}
         reset: episode
       landmark_present:
         shape: [1, 24]
         topology: {type: rect, wrap_y: true}
-        doc: "1 while landmark mass lies within one channel of k (bridges 2-tick gaps)"
-        # v <- 0.5 v + W_k >= 0.25: one pixel (W >= 0.98) keeps it on for 2 more ticks, so a
-        # distant landmark that covers a pixel centre only every other tick keeps its identity
+        doc: "1 while landmark mass lies within one channel of k (bridges 1-2 tick gaps)"
+        # v <- 0.5 v + W_k >= 0.25: a pixel (W >= 0.98) seen every tick leaves v = 1.96, which
+        # stays above 0.25 for 2 ticks without it, so a distant landmark that covers a pixel
+        # centre only now and then keeps its identity
         neuron: {type: integrate_fire, persistence: 0.5, threshold: 0.25}
+        reset: episode
+      landmark_settled:
+        shape: [1, 24]
+        doc: "1 once landmark_present has been on for 27 ticks in a row: identity may start"
+        # v <- 0.95 v + 0.05 present >= 0.75, i.e. 1 - 0.95^n >= 0.75 after n = 27 ticks
+        # (0.9 s), by which time hue_order averages ~20 hue samples (noise ~0.7 deg)
+        neuron: {type: integrate_fire, persistence: 0.95, threshold: 0.75}
         reset: episode
       near_on:
         shape: [1, 24]
         topology: {type: rect, wrap_y: true}
         doc: "W_k >= 7.66 = w(r_det): a landmark of >= 8 px, nearer than 0.287-0.328 m"
-        neuron: {type: integrate_fire, threshold: 7.66}
+        neuron: {type: integrate_fire, threshold: 0.5}    # W_k - 7.16 >= 0.5
       near_hold:
         shape: [1, 24]
         topology: {type: rect, wrap_y: true}
         doc: "W_k >= 6.56 = w(r_det + 0.05): a landmark of >= 7 px, nearer than 0.328-0.383 m"
-        neuron: {type: integrate_fire, threshold: 6.56}
+        neuron: {type: integrate_fire, threshold: 0.5}    # W_k - 6.06 >= 0.5
       identity:
         shape: [1, 24]
         topology: {type: rect, wrap_y: true}
         doc: "one winner per visible landmark: the hue channel of its (averaged) mass peak"
-        neuron: {type: integrate_fire, threshold: 0.9}
+        neuron: {type: integrate_fire, threshold: 0.5}
         reset: episode
       landmark_size:
         shape: [1, 24]
@@ -104,7 +116,7 @@ processes:
         shape: [1, 24]
         topology: {type: rect, wrap_y: true}
         doc: "identity of the current encounter: identity_k, encounter and near_hold near k"
-        neuron: {type: integrate_fire, threshold: 8.5}
+        neuron: {type: integrate_fire, threshold: 0.5}
         reset: episode
       bearing_gate:
         shape: [1, 24]
@@ -121,7 +133,7 @@ processes:
         neuron: {type: linear_threshold}
 
 connections:
-  # --- hue_order: P_k from the channel masses m_k and m_(k+1) of the camera ----------------
+  # --- hue_order: P_k from the channel masses m_k and m_(k+1) of the camera ---------------
   # mapped 36x24 -> 1x24 puts the projection point of target row k at (18.5, k); the 36 x 1
   # receptive field around it is the whole row k, so each connection sums a row over the
   # 36 sectors. cam_colour does not wrap, so the rows that wrap are separate connections.
@@ -143,7 +155,7 @@ connections:
     pattern: {type: mapped, source: {region: [1, 1, 36, 1]}, target: {region: [1, 24, 1, 1]}}
     arborization: {type: rect, width: 36, height: 1}
 
-  # --- three-channel windows W_k of the camera, for presence, encounter and size ----------
+  # --- three-channel windows W_k of the camera, for presence, encounter and size ---------
   # the 36 x 3 field around (18.5, k) is rows k-1..k+1 (clipped at the edges of cam_colour);
   # the _lo / _hi connections add the wrapped rows 24 -> W_1 and 1 -> W_24.
   - {name: colour_present, source: cam_colour, target: landmark_present, pattern: mapped,
@@ -178,58 +190,78 @@ connections:
   - {name: colour_size_hi, source: cam_colour, target: landmark_size,
      pattern: {type: mapped, source: {region: [1, 1, 36, 1]}, target: {region: [1, 24, 1, 1]}},
      arborization: {type: rect, width: 36, height: 1}}
+  # the encounter thresholds as biases: W - 7.16 >= 0.5 and W - 6.06 >= 0.5
+  - {name: bias_near_on, source: adaptive_bias, target: near_on, kind: inhibitory,
+     synapse: {type: fixed, weight: 7.16}}
+  - {name: bias_near_hold, source: adaptive_bias, target: near_hold, kind: inhibitory,
+     synapse: {type: fixed, weight: 6.06}}
+
+  # --- landmark_settled: 27 ticks of presence before a winner may start ------------------
+  - {name: present_settles, source: landmark_present, target: landmark_settled,
+     pattern: one_to_one, synapse: {type: fixed, weight: 0.05}}
 
   # --- identity: local maximum of the averaged masses, with hold and neighbour blocking ---
-  # v_k = (P_k - P_(k-1)) + 0.4 (P_(k+1) - P_(k-2)) + 0.6 I_k - (I_(k-1) + I_(k+1))
-  #       + 5 present_k - 5,                                        on iff v_k >= 0.9.
-  # x_j = P_j - P_(j-1) is +1 at a local maximum, -1 at a minimum, 0 elsewhere, and the
-  # second term is 0.4 (x_(k-1) + x_k + x_(k+1)): so own maximum 1.4 (on), maximum next door
-  # 0.4 (off) or 0.6 + 0.4 = 1.0 when k already wins (hold), k winning with no maximum within
-  # one channel 0.6 (off: the landmark went), own maximum next to a winner 1.4 - 1 = 0.4
-  # (blocked). No landmark mass near k (present_k = 0) takes 5 off: always off.
-  - {name: order_own, source: hue_order, target: identity, pattern: one_to_one}
-  - {name: order_next, source: hue_order, target: identity, synapse: {type: fixed, weight: 0.4},
+  # x_j = P_j - P_(j-1) is +1 where channel j is a local maximum, -1 at a minimum, else 0.
+  #   u_k = 8 x_k + 1.5 (x_(k-1) + x_(k+1)) + 5 I_k + 4 settled_k - 10 (I_(k-1) + I_(k+1)),
+  # and I_k = 1 iff u_k >= 10 while present_k (v = u_k + 20 present_k - 29.5 >= 0.5). The
+  # x terms expand to 6.5 (P_k - P_(k-1)) + 1.5 (P_(k+1) - P_(k-2)), as wired below. Cases:
+  #   start:     own maximum, settled                      8 + 4 = 12 (10.5 next to a minimum)
+  #   too early: own maximum, not settled                  8                     -> off
+  #   no:        maximum next door, not winning            1.5 + 4 = 5.5         -> off
+  #   hold:      winning, own maximum                      8 + 5 + 4 = 17
+  #   hold:      winning, the maximum moved next door      1.5 + 5 + 4 = 10.5    (hue noise)
+  #   release:   winning, no maximum within one channel    5 + 4 = 9             -> off
+  #   blocked:   own maximum next to a winner              12 - 10 = 2           -> off
+  #   no landmark mass near k (present_k = 0)              <= 17 - 29.5          -> off
+  - {name: order_own, source: hue_order, target: identity, pattern: one_to_one,
+     synapse: {type: fixed, weight: 6.5}}
+  - {name: order_next, source: hue_order, target: identity, synapse: {type: fixed, weight: 1.5},
      pattern: {type: mapped, source: {region: [1, 2, 1, 23]}, target: {region: [1, 1, 1, 23]}}}
   - {name: order_next_wrap, source: hue_order, target: identity,
-     synapse: {type: fixed, weight: 0.4},
+     synapse: {type: fixed, weight: 1.5},
      pattern: {type: mapped, source: {region: [1, 1, 1, 1]}, target: {region: [1, 24, 1, 1]}}}
   - {name: order_prev, source: hue_order, target: identity, kind: inhibitory,
+     synapse: {type: fixed, weight: 6.5},
      pattern: {type: mapped, source: {region: [1, 1, 1, 23]}, target: {region: [1, 2, 1, 23]}}}
   - {name: order_prev_wrap, source: hue_order, target: identity, kind: inhibitory,
+     synapse: {type: fixed, weight: 6.5},
      pattern: {type: mapped, source: {region: [1, 24, 1, 1]}, target: {region: [1, 1, 1, 1]}}}
   - {name: order_prev2, source: hue_order, target: identity, kind: inhibitory,
-     synapse: {type: fixed, weight: 0.4},
+     synapse: {type: fixed, weight: 1.5},
      pattern: {type: mapped, source: {region: [1, 1, 1, 22]}, target: {region: [1, 3, 1, 22]}}}
   - {name: order_prev2_wrap, source: hue_order, target: identity, kind: inhibitory,
-     synapse: {type: fixed, weight: 0.4},
+     synapse: {type: fixed, weight: 1.5},
      pattern: {type: mapped, source: {region: [1, 23, 1, 2]}, target: {region: [1, 1, 1, 2]}}}
   - {name: identity_hold, source: identity, target: identity, pattern: one_to_one,
-     synapse: {type: fixed, weight: 0.6}}
+     synapse: {type: fixed, weight: 5.0}}
   - name: identity_blocks_neighbours   # the two neighbours on the hue ring, not the cell itself
     source: identity
     target: identity
     kind: inhibitory
+    synapse: {type: fixed, weight: 10.0}
     pattern: one_to_one
     arborization: {type: rect_window, inner_width: 1, inner_height: 1, outer_width: 1,
                    outer_height: 3}
+  - {name: settled_to_identity, source: landmark_settled, target: identity,
+     pattern: one_to_one, synapse: {type: fixed, weight: 4.0}}
   - {name: present_to_identity, source: landmark_present, target: identity,
-     pattern: one_to_one, synapse: {type: fixed, weight: 5.0}}
+     pattern: one_to_one, synapse: {type: fixed, weight: 20.0}}
   - {name: bias_identity, source: adaptive_bias, target: identity, kind: inhibitory,
-     synapse: {type: fixed, weight: 5.0}}
+     synapse: {type: fixed, weight: 29.5}}
 
-  # --- landmark_size: W_k gated by identity_k: W_k + 200 identity_k - 200 >= 0 ------------
-  # (200 exceeds any window: 180 pixels in all, so a cell without identity stays at 0)
+  # --- landmark_size: W_k gated by identity_k: W_k + 200 identity_k - 200, rectified -----
+  # (200 exceeds any window, the camera has 180 pixels: a cell without identity stays 0)
   - {name: identity_gates_size, source: identity, target: landmark_size, pattern: one_to_one,
      synapse: {type: fixed, weight: 200.0}}
   - {name: bias_size, source: adaptive_bias, target: landmark_size, kind: inhibitory,
      synapse: {type: fixed, weight: 200.0}}
 
-  # --- encounter: on if any window is at the on size, held while any is at the hold size --
-  # v = 30 n_on + n_hold + 25 (encounter - 1) >= 0.5, with n_on, n_hold <= 24 the numbers of
-  # channels whose window reaches 7.66 / 6.56 (n_hold >= n_on). Off: n_hold - 25 < 0.5 unless
-  # a window is at the on size (>= 30 - 25 = 5). On: 25 - 25 + n_hold >= 0.5 iff n_hold >= 1.
-  # The maximum over landmarks is taken by the "any": one landmark at 8 px starts an
-  # encounter, several small ones never do.
+  # --- encounter: on if any window is at the on size, held while any is at the hold size -
+  # v = 30 n_on + n_hold + 25 (encounter - 1) >= 0.5, with n_on <= n_hold <= 24 the numbers
+  # of channels whose window reaches 7.66 / 6.56. Off: n_hold - 25 < 0.5 unless a window is
+  # at the on size (then >= 30 - 25 = 5). On: 25 - 25 + n_hold >= 0.5 iff n_hold >= 1.
+  # The "any" takes the maximum over landmarks: one landmark of 8 px starts an encounter,
+  # several small ones never do.
   - {name: on_to_encounter, source: near_on, target: encounter,
      synapse: {type: fixed, weight: 30.0}}
   - {name: hold_to_encounter, source: near_hold, target: encounter}
@@ -238,21 +270,25 @@ connections:
   - {name: bias_encounter, source: adaptive_bias, target: encounter, kind: inhibitory,
      synapse: {type: fixed, weight: 25.0}}
 
-  # --- encounter_id: 4 identity_k + 4 encounter + sum_(j = k-1..k+1) near_hold_j >= 8.5 ---
+  # --- encounter_id: 4 identity_k + 4 encounter + sum_(j=k-1..k+1) near_hold_j - 8 >= 0.5 -
   # needs all three: the winner of a landmark that is at the hold size during an encounter.
-  # near_hold arrives with one tick of delay, so all three inputs stem from the same image.
+  # near_hold arrives with one tick of delay, so that all three stem from the same image.
   - {name: identity_to_encounter_id, source: identity, target: encounter_id,
      pattern: one_to_one, synapse: {type: fixed, weight: 4.0}}
   - {name: encounter_to_encounter_id, source: encounter, target: encounter_id,
      synapse: {type: fixed, weight: 4.0}}
   - {name: hold_to_encounter_id, source: near_hold, target: encounter_id, pattern: one_to_one,
      arborization: {type: rect, width: 1, height: 3}, delay: {type: uniform, value: 1}}
+  - {name: bias_encounter_id, source: adaptive_bias, target: encounter_id, kind: inhibitory,
+     synapse: {type: fixed, weight: 8.0}}
 
-  # --- bearing: the camera's sector profile over the encountered landmark's channels ------
+  # --- bearing: the camera's sector profile over the encountered landmark's channels -----
+  # gate_j = [encounter_id within one channel of j]; map(s, j) = cam(s, j) + 200 gate_j - 200,
+  # rectified; bearing_s = sum_j map(s, j)
   - {name: encounter_id_to_gate, source: encounter_id, target: bearing_gate,
      pattern: one_to_one, arborization: {type: rect, width: 1, height: 3}}
   - {name: colour_to_bearing_map, source: cam_colour, target: bearing_map, pattern: one_to_one}
-  - name: gate_to_bearing_map          # channel j of the gate -> row j of the map (all sectors)
+  - name: gate_to_bearing_map          # mapped 1x24 -> 36x24, mode all: gate j -> row j
     source: bearing_gate
     target: bearing_map
     synapse: {type: fixed, weight: 200.0}
