@@ -12,6 +12,8 @@ def register() -> None:
 
     Importing is idempotent: registering the same class under its name again is allowed.
     """
-    from . import arena  # noqa: F401  (registers "synthant.arena")
-    from . import neurons  # noqa: F401  (registers "synthant.accumulator", "synthant.product")
-    from . import plots  # noqa: F401
+    from . import (
+        arena,  # noqa: F401  (registers "synthant.arena")
+        neurons,  # noqa: F401  (registers "synthant.accumulator", "synthant.product")
+        plots,  # noqa: F401
+    )

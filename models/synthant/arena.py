@@ -38,7 +38,7 @@ port                size           encoding
                     channels       (index ``k * sectors + s``): cell ``(s, k)`` = sum over
                     [36 x 24]      the landmark pixels p of sector s of ``c_k(h_p)``, a von
                                    Mises hue tuning centred at ``k / channels`` turns
-                                   (``colour_kappa`` [50]) normalised over k, so each landmark
+                                   (``colour_kappa`` [100]) normalised over k, so each landmark
                                    pixel adds exactly 1. Sector s holds pixels
                                    ``floor((i + 1/2) S / P) = s`` (10 deg; 17|18 straddle
                                    ahead); channels are 15 deg of hue. 0 when nothing is seen.
@@ -76,7 +76,7 @@ Parameters (YAML ``params:``; every key optional, defaults from spec §1.1, §5 
     motor: {v_max: 0.15, omega_max: 2.0, speed_noise: 0.05, omega_noise: 0.05}
     proximity: {angles_deg: [0, 45, 90, 135, 180, 225, 270, 315], range: 0.10}
     camera: {pixels: 180, fov_deg: 360, max_range: null, hue_noise_deg: 3.0,
-             colour_sectors: 36, colour_channels: 24, colour_kappa: 50.0}
+             colour_sectors: 36, colour_channels: 24, colour_kappa: 100.0}
     compass: {cells: 8, noise_deg: 2.0}
     odometry: {noise: 0.05}
     odour: {sigma: 0.25, noise: 0.01, lateral: 0.03, forward: 0.0}
@@ -182,9 +182,10 @@ class CameraParams(Params):
     colour_channels : int
         Hue channels of ``camera_colour``, 24 (15 deg of hue each).
     colour_kappa : float
-        Von Mises concentration of the hue tuning, 50: a landmark's mass sits in 2-3
-        adjacent channels (>= 98.3 % in the best three; 73 % in the nearest one for a hue on
-        a channel centre, 2 x 48.4 % for a hue between two).
+        Von Mises concentration of the hue tuning, 100: a landmark's mass sits in 2-3
+        adjacent channels (93.8 % + 2 x 3.1 % for a hue on a channel centre, 2 x 49.9 %
+        between two; >= 96.9 % in the best pair of channels), so hues 36 deg (2.4 channels)
+        apart, as in arena A, hardly overlap.
     """
 
     pixels: int = Field(default=180, ge=1)
@@ -193,7 +194,7 @@ class CameraParams(Params):
     hue_noise_deg: NonNegativeFloat = 3.0
     colour_sectors: int = Field(default=36, ge=1)
     colour_channels: int = Field(default=24, ge=1)
-    colour_kappa: NonNegativeFloat = 50.0
+    colour_kappa: float = Field(default=100.0, ge=0.0, le=10_000.0)
 
 
 class CompassParams(Params):

@@ -385,9 +385,9 @@ def hue_tuning(hue, channels: int, kappa: float) -> np.ndarray:
     channels : int
         Number of channels ``K``.
     kappa : float
-        Concentration; with 24 channels (15 deg) 50 puts >= 98.3 % of a hue's mass in the
-        best three adjacent channels (99.8 % for a hue on a channel centre, which keeps 73 %;
-        2 x 48.4 % for a hue between two channels).
+        Concentration. With 24 channels (15 deg), 100 gives 93.8 % + 2 x 3.1 % for a hue on
+        a channel centre and 2 x 49.9 % for a hue between two channels: >= 96.9 % of any
+        hue's mass lies in its best pair of adjacent channels, >= 99.9 % in the best three.
 
     Returns
     -------

@@ -3,15 +3,18 @@
 # neuron types only.
 #
 # Input: cam_colour (world.yaml), 36 x 24 = [sector x, hue channel y]. Cell (s, k) is the sum
-# over the landmark pixels p of sector s of c_k(h_p), a von Mises hue tuning (kappa 50)
-# normalised over k: one landmark pixel adds exactly 1, and a landmark's mass sits in the 2-3
-# channels nearest its hue (>= 98.3 % in the best three adjacent ones, whatever the hue:
-# 73 % + 2 x 13.3 % for a hue on a channel centre, 2 x 48.4 % + 2 x 1.7 % between two). Channels are 15 deg of hue apart (arena A's hues 36 deg).
-# Hue noise (3 deg per landmark per tick) is already in the camera; nothing adds more.
-# Notation: m_k = sum_s cam(s, k), the mass of channel k; W_k = m_(k-1) + m_k + m_(k+1), a
-# three-channel window; channels wrap (23 | 0).
+# over the landmark pixels p of sector s of c_k(h_p), a von Mises hue tuning (kappa 100)
+# normalised over k: one landmark pixel adds exactly 1, and a landmark's mass sits in the
+# 2-3 channels nearest its hue: 93.8 % + 2 x 3.1 % for a hue on a channel centre, 2 x 49.9 %
+# between two, >= 96.9 % in the best pair of adjacent channels, >= 99.9 % in the best three.
+# Channels are 15 deg of hue apart; arena A's hues are 36 deg = 2.4 channels apart, so a
+# landmark puts 0.15 % of its mass into the three channels around a neighbour's hue (3 %
+# around a neighbour's winning channel when the two winners are 2 channels apart). Hue noise
+# (3 deg per landmark per tick) is already in the camera; nothing here adds more.
+# Notation: m_k = sum_s cam(s, k), the mass of channel k; V_k = m_k + m_(k+1), a pair window;
+# W_k = m_(k-1) + m_k + m_(k+1), a three-channel window; channels wrap (23 | 0).
 #
-# Outputs (names used by the rest of the model; the channel groups are [1, 24], flat index =
+# Outputs (names used by the rest of the model; channel groups are [1, 24], flat index =
 # hue channel k, centred at k * 15 deg of hue):
 #   identity       1 on the winning hue channel of each visible landmark, 0 elsewhere
 #   landmark_size  W_k where identity_k: that landmark's size in pixels (2 deg each), the
@@ -23,45 +26,53 @@
 #                  on, 17 | 18 straddle ahead, 27 is 90 deg left); 0 without an encounter
 #
 # Latency, in ticks after the camera group (which shows the pose of the previous tick):
-# landmark_size 1 (its window), identity and encounter 2, encounter_id 3, bearing 6. A new
-# landmark gets its identity only after 27 ticks in view (see landmark_settled).
+# encounter 2, encounter_id 3 (one after encounter), identity 3; the values of landmark_size
+# and bearing are 1 and 2 ticks old (their windows), gated by identity, resp. switched on
+# and off 3 ticks after encounter_id. A landmark that comes into view gets its identity
+# after 27 ticks (0.9 s, see landmark_settled) and keeps it while it stays in view.
 #
 # Encounter geometry. A landmark of radius R = 0.04 m at centre distance d spans
 # w(d) = 2 asin(R / d) / 2 deg pixel widths, and a pixel counts if its centre ray hits, so the
 # count is floor(w) or ceil(w), depending on where the pixel grid falls:
 #   w(r_det = 0.30)  = 7.66 px -> on at >= 8 px:  d in (R/sin 8 deg, R/sin 7 deg] = (0.287, 0.328]
 #   w(r_det + 0.05)  = 6.56 px -> off at <= 6 px: d in (R/sin 7 deg, R/sin 6 deg] = (0.328, 0.383]
-# These are the thresholds 7.66 (on) and 6.56 (hold) on the window mass, which the best
-# window of a landmark reaches to within 1.7 %: 8 px give >= 7.87, 7 px lie in [6.88, 7.0]
-# (hold, but no onset), 6 px give <= 6.0. At one distance the count varies by one pixel at
-# most, so a count of 8 cannot follow a count of 6 while the robot moves away: one pass is
-# one on-period, with or without hue noise (only the best window counts, and every hue has
-# one).
+# Counts are integers, so "reaches 7.66" is ">= 8" and "below 6.56" is "<= 6": thresholds
+# 7.5 (on) and 6.5 (hold) on the pair windows, halfway between the counts, which leaves room
+# for the pair's 3.1 % loss: 8 px give >= 7.75, 7 px lie in [6.78, 7.0] (hold, no onset),
+# 6 px give <= 6.0. At one distance the count varies by one pixel at most, so a count of 8
+# cannot follow a count of 6 while the robot moves away: one pass is one on-period, with or
+# without hue noise (the best pair of every hue holds >= 96.9 %). Pairs, not wider windows,
+# so that no window spans the peaks of two landmarks 2.4 channels apart.
 #
-# Identity. Channel k wins when its leaky-averaged mass is a local maximum over the hue ring,
-# with ties broken by one comparator per pair of neighbours (P_k = [mbar_k >= mbar_(k+1)]:
-# k is a local maximum iff P_k = 1 and P_(k-1) = 0), so a landmark whose mass splits evenly
-# over two channels still has exactly one winner, and landmarks whose hues are >= 3 channels
-# (45 deg) apart keep one winner each. A winner holds while the maximum stays within one
-# channel of it (hue noise moves it by one channel at most), blocks its two neighbours, and
-# lets go when the landmark's mass has gone. A new winner may start only after the landmark
-# has been in view for 27 ticks, when hue_order has averaged ~20 hue samples (3 deg noise ->
-# ~0.7 deg): the winner is then the channel nearest the true hue unless that lies within
-# ~0.5 deg of a channel boundary (measured: 12 of 12 passes with noise at 1 deg from the
-# boundary, 11 of 12 at 0.5 deg), and it holds for as long as the landmark stays in view.
+# Identity. hue_order compares neighbouring channels on leaky averages of their masses
+# (P_k = [mbar_k >= mbar_(k+1)], ~20 ticks), hue_peak marks the local maxima (L_k = P_k and
+# not P_(k-1): one comparator per pair, so a landmark whose mass splits evenly over two
+# channels still has exactly one peak, and landmarks >= 2 channels apart keep one each).
+# identity takes a peak once the landmark has been in view for 27 ticks (averaging ~20 hue
+# samples: 3 deg noise -> ~0.7 deg), holds it while the peak stays within one channel (hue
+# noise moves it by one at most), blocks its two neighbours, and lets go when the peak has
+# gone. So the winner is the channel nearest the landmark's true hue unless that lies
+# within ~1 deg of a channel boundary (then either; tested: 100 deg, 2.5 deg from the 6|7
+# boundary, gives channel 7 on every pass), and it does not change during a pass.
+#
+# Every group but the bias resets between episodes (states and pending inputs), so the last
+# image of one run (often an encounter near the feeder) never leaks into the next.
 #
 # Binary gates are integrate_fire cells with threshold 0.5 (a condition "x >= c" is wired as
 # x - (c - 0.5) with a bias), so that they share one parameter set and run as one batch.
 #
-# Limits: landmarks 1-2 channels apart in hue share a winner; two landmarks at the hold size
-# or nearer during one encounter are both marked in encounter_id; landmark_size is W at the
-# winner, within 1.7 % of the pixel count while the hue is within half a channel of it.
+# Limits: landmarks < 2 channels (30 deg) apart in hue share a winner; two landmarks at the
+# hold size or nearer during one encounter are both marked in encounter_id; landmark_size is
+# W at the winner, >= 99.9 % of the pixel count, plus what a neighbour in hue leaks into the
+# window: 3 % of its size at 2 channels, up to a third for a tick when hue noise (2 sigma)
+# pushes it half a channel closer (the encounter's pairs do not see that leak).
+
 processes:
   adaptive:
     groups:
       adaptive_bias:
         shape: 1
-        doc: "constant 1: the bias of the gates (a gate adds 200 x and the bias takes 200 off)"
+        doc: "constant 1: the thresholds of the gates, and the -200 of the gated copies"
         neuron: {type: random_spike, probability: 1.0, spike_amplitude: 1.0}
       hue_order:
         shape: [1, 24]
@@ -75,7 +86,7 @@ processes:
         shape: [1, 24]
         topology: {type: rect, wrap_y: true}
         doc: "1 while landmark mass lies within one channel of k (bridges 1-2 tick gaps)"
-        # v <- 0.5 v + W_k >= 0.25: a pixel (W >= 0.98) seen every tick leaves v = 1.96, which
+        # v <- 0.5 v + W_k >= 0.25: a pixel (W ~ 1) seen every tick leaves v ~ 2, which
         # stays above 0.25 for 2 ticks without it, so a distant landmark that covers a pixel
         # centre only now and then keeps its identity
         neuron: {type: integrate_fire, persistence: 0.5, threshold: 0.25}
@@ -90,13 +101,21 @@ processes:
       near_on:
         shape: [1, 24]
         topology: {type: rect, wrap_y: true}
-        doc: "W_k >= 7.66 = w(r_det): a landmark of >= 8 px, nearer than 0.287-0.328 m"
-        neuron: {type: integrate_fire, threshold: 0.5}    # W_k - 7.16 >= 0.5
+        doc: "V_k >= 7.5, i.e. a landmark of >= 8 px (w(r_det) = 7.66): nearer than 0.287-0.328 m"
+        neuron: {type: integrate_fire, threshold: 0.5}    # V_k - 7 >= 0.5
+        reset: episode
       near_hold:
         shape: [1, 24]
         topology: {type: rect, wrap_y: true}
-        doc: "W_k >= 6.56 = w(r_det + 0.05): a landmark of >= 7 px, nearer than 0.328-0.383 m"
-        neuron: {type: integrate_fire, threshold: 0.5}    # W_k - 6.06 >= 0.5
+        doc: "V_k >= 6.5, i.e. a landmark of >= 7 px (w(0.35) = 6.56): nearer than 0.328-0.383 m"
+        neuron: {type: integrate_fire, threshold: 0.5}    # V_k - 6 >= 0.5
+        reset: episode
+      hue_peak:
+        shape: [1, 24]
+        topology: {type: rect, wrap_y: true}
+        doc: "L_k = 1 iff channel k is a local maximum of the averaged masses: P_k - P_(k-1) >= 0.5"
+        neuron: {type: integrate_fire, threshold: 0.5}
+        reset: episode
       identity:
         shape: [1, 24]
         topology: {type: rect, wrap_y: true}
@@ -107,6 +126,7 @@ processes:
         shape: [1, 24]
         doc: "apparent size (pixels) of the landmark of each identity: W_k where identity_k"
         neuron: {type: linear_threshold}
+        reset: episode
       encounter:
         shape: 1
         doc: "1 while the nearest landmark is within r_det (on >= 8 px, off <= 6 px)"
@@ -122,15 +142,18 @@ processes:
         shape: [1, 24]
         doc: "hue channels of the encountered landmark: within one channel of encounter_id"
         neuron: {type: integrate_fire, threshold: 0.5}
+        reset: episode
       bearing_map:
         shape: [36, 24]
         doc: "cam_colour restricted to the channels of bearing_gate"
         neuron: {type: linear_threshold}
+        reset: episode
       bearing:
         shape: [36, 1]
         topology: {type: rect, wrap_x: true}
         doc: "egocentric sector profile (pixels per 10-deg sector) of the encountered landmark"
         neuron: {type: linear_threshold}
+        reset: episode
 
 connections:
   # --- hue_order: P_k from the channel masses m_k and m_(k+1) of the camera ---------------
@@ -155,7 +178,7 @@ connections:
     pattern: {type: mapped, source: {region: [1, 1, 36, 1]}, target: {region: [1, 24, 1, 1]}}
     arborization: {type: rect, width: 36, height: 1}
 
-  # --- three-channel windows W_k of the camera, for presence, encounter and size ---------
+  # --- windows of the camera: W_k for presence and size, V_k for the encounter -----------
   # the 36 x 3 field around (18.5, k) is rows k-1..k+1 (clipped at the edges of cam_colour);
   # the _lo / _hi connections add the wrapped rows 24 -> W_1 and 1 -> W_24.
   - {name: colour_present, source: cam_colour, target: landmark_present, pattern: mapped,
@@ -166,22 +189,6 @@ connections:
   - {name: colour_present_hi, source: cam_colour, target: landmark_present,
      pattern: {type: mapped, source: {region: [1, 1, 36, 1]}, target: {region: [1, 24, 1, 1]}},
      arborization: {type: rect, width: 36, height: 1}}
-  - {name: colour_near_on, source: cam_colour, target: near_on, pattern: mapped,
-     arborization: {type: rect, width: 36, height: 3}}
-  - {name: colour_near_on_lo, source: cam_colour, target: near_on,
-     pattern: {type: mapped, source: {region: [1, 24, 36, 1]}, target: {region: [1, 1, 1, 1]}},
-     arborization: {type: rect, width: 36, height: 1}}
-  - {name: colour_near_on_hi, source: cam_colour, target: near_on,
-     pattern: {type: mapped, source: {region: [1, 1, 36, 1]}, target: {region: [1, 24, 1, 1]}},
-     arborization: {type: rect, width: 36, height: 1}}
-  - {name: colour_near_hold, source: cam_colour, target: near_hold, pattern: mapped,
-     arborization: {type: rect, width: 36, height: 3}}
-  - {name: colour_near_hold_lo, source: cam_colour, target: near_hold,
-     pattern: {type: mapped, source: {region: [1, 24, 36, 1]}, target: {region: [1, 1, 1, 1]}},
-     arborization: {type: rect, width: 36, height: 1}}
-  - {name: colour_near_hold_hi, source: cam_colour, target: near_hold,
-     pattern: {type: mapped, source: {region: [1, 1, 36, 1]}, target: {region: [1, 24, 1, 1]}},
-     arborization: {type: rect, width: 36, height: 1}}
   - {name: colour_size, source: cam_colour, target: landmark_size, pattern: mapped,
      arborization: {type: rect, width: 36, height: 3}}
   - {name: colour_size_lo, source: cam_colour, target: landmark_size,
@@ -190,51 +197,66 @@ connections:
   - {name: colour_size_hi, source: cam_colour, target: landmark_size,
      pattern: {type: mapped, source: {region: [1, 1, 36, 1]}, target: {region: [1, 24, 1, 1]}},
      arborization: {type: rect, width: 36, height: 1}}
-  # the encounter thresholds as biases: W - 7.16 >= 0.5 and W - 6.06 >= 0.5
+  # the pair windows V_k = m_k + m_(k+1) of the encounter: row k (36 x 1 field) and row k + 1
+  # (source rows 2..24 -> targets 1..23, and the wrapped row 1 -> target 24)
+  - {name: colour_near_on, source: cam_colour, target: near_on, pattern: mapped,
+     arborization: {type: rect, width: 36, height: 1}}
+  - {name: colour_near_on_next, source: cam_colour, target: near_on,
+     pattern: {type: mapped, source: {region: [1, 2, 36, 23]}, target: {region: [1, 1, 1, 23]}},
+     arborization: {type: rect, width: 36, height: 1}}
+  - {name: colour_near_on_wrap, source: cam_colour, target: near_on,
+     pattern: {type: mapped, source: {region: [1, 1, 36, 1]}, target: {region: [1, 24, 1, 1]}},
+     arborization: {type: rect, width: 36, height: 1}}
+  - {name: colour_near_hold, source: cam_colour, target: near_hold, pattern: mapped,
+     arborization: {type: rect, width: 36, height: 1}}
+  - {name: colour_near_hold_next, source: cam_colour, target: near_hold,
+     pattern: {type: mapped, source: {region: [1, 2, 36, 23]}, target: {region: [1, 1, 1, 23]}},
+     arborization: {type: rect, width: 36, height: 1}}
+  - {name: colour_near_hold_wrap, source: cam_colour, target: near_hold,
+     pattern: {type: mapped, source: {region: [1, 1, 36, 1]}, target: {region: [1, 24, 1, 1]}},
+     arborization: {type: rect, width: 36, height: 1}}
+  # the encounter thresholds as biases: V - 7 >= 0.5 and V - 6 >= 0.5
   - {name: bias_near_on, source: adaptive_bias, target: near_on, kind: inhibitory,
-     synapse: {type: fixed, weight: 7.16}}
+     synapse: {type: fixed, weight: 7.0}}
   - {name: bias_near_hold, source: adaptive_bias, target: near_hold, kind: inhibitory,
-     synapse: {type: fixed, weight: 6.06}}
+     synapse: {type: fixed, weight: 6.0}}
 
   # --- landmark_settled: 27 ticks of presence before a winner may start ------------------
   - {name: present_settles, source: landmark_present, target: landmark_settled,
      pattern: one_to_one, synapse: {type: fixed, weight: 0.05}}
 
-  # --- identity: local maximum of the averaged masses, with hold and neighbour blocking ---
-  # x_j = P_j - P_(j-1) is +1 where channel j is a local maximum, -1 at a minimum, else 0.
-  #   u_k = 8 x_k + 1.5 (x_(k-1) + x_(k+1)) + 5 I_k + 4 settled_k - 10 (I_(k-1) + I_(k+1)),
-  # and I_k = 1 iff u_k >= 10 while present_k (v = u_k + 20 present_k - 29.5 >= 0.5). The
-  # x terms expand to 6.5 (P_k - P_(k-1)) + 1.5 (P_(k+1) - P_(k-2)), as wired below. Cases:
-  #   start:     own maximum, settled                      8 + 4 = 12 (10.5 next to a minimum)
-  #   too early: own maximum, not settled                  8                     -> off
-  #   no:        maximum next door, not winning            1.5 + 4 = 5.5         -> off
-  #   hold:      winning, own maximum                      8 + 5 + 4 = 17
-  #   hold:      winning, the maximum moved next door      1.5 + 5 + 4 = 10.5    (hue noise)
-  #   release:   winning, no maximum within one channel    5 + 4 = 9             -> off
-  #   blocked:   own maximum next to a winner              12 - 10 = 2           -> off
-  #   no landmark mass near k (present_k = 0)              <= 17 - 29.5          -> off
-  - {name: order_own, source: hue_order, target: identity, pattern: one_to_one,
-     synapse: {type: fixed, weight: 6.5}}
-  - {name: order_next, source: hue_order, target: identity, synapse: {type: fixed, weight: 1.5},
-     pattern: {type: mapped, source: {region: [1, 2, 1, 23]}, target: {region: [1, 1, 1, 23]}}}
-  - {name: order_next_wrap, source: hue_order, target: identity,
-     synapse: {type: fixed, weight: 1.5},
-     pattern: {type: mapped, source: {region: [1, 1, 1, 1]}, target: {region: [1, 24, 1, 1]}}}
-  - {name: order_prev, source: hue_order, target: identity, kind: inhibitory,
-     synapse: {type: fixed, weight: 6.5},
+  # --- hue_peak: L_k = P_k AND NOT P_(k-1) = [P_k - P_(k-1) >= 0.5] ----------------------
+  # one comparator per pair of neighbours, so exactly one of two equal channels is the peak
+  - {name: order_to_peak, source: hue_order, target: hue_peak, pattern: one_to_one}
+  - {name: order_prev_to_peak, source: hue_order, target: hue_peak, kind: inhibitory,
      pattern: {type: mapped, source: {region: [1, 1, 1, 23]}, target: {region: [1, 2, 1, 23]}}}
-  - {name: order_prev_wrap, source: hue_order, target: identity, kind: inhibitory,
-     synapse: {type: fixed, weight: 6.5},
+  - {name: order_prev_to_peak_wrap, source: hue_order, target: hue_peak, kind: inhibitory,
      pattern: {type: mapped, source: {region: [1, 24, 1, 1]}, target: {region: [1, 1, 1, 1]}}}
-  - {name: order_prev2, source: hue_order, target: identity, kind: inhibitory,
-     synapse: {type: fixed, weight: 1.5},
-     pattern: {type: mapped, source: {region: [1, 1, 1, 22]}, target: {region: [1, 3, 1, 22]}}}
-  - {name: order_prev2_wrap, source: hue_order, target: identity, kind: inhibitory,
-     synapse: {type: fixed, weight: 1.5},
-     pattern: {type: mapped, source: {region: [1, 23, 1, 2]}, target: {region: [1, 1, 1, 2]}}}
+
+  # --- identity: a peak that starts once settled, holds, and blocks its neighbours -------
+  #   u_k = 8 L_k + 2 (L_(k-1) + L_(k+1)) + 5 I_k + 4 settled_k - 10 (I_(k-1) + I_(k+1)),
+  # and I_k = 1 iff u_k >= 10 while present_k (v = u_k + 20 present_k - 29.5 >= 0.5). Cases
+  # (two peaks are never neighbours):
+  #   start:     own peak, settled                         8 + 4 = 12
+  #   too early: own peak, not settled                     8                     -> off
+  #   no:        peak(s) next door, not winning            2 + 4 = 6 (8 with two) -> off
+  #   hold:      winning, own peak                         8 + 5 + 4 = 17
+  #   hold:      winning, the peak moved next door         2 + 5 + 4 = 11        (hue noise)
+  #   release:   winning, no peak within one channel       5 + 4 = 9             -> off
+  #   blocked:   own peak next to a winner                 12 - 10 = 2           -> off
+  #   no landmark mass near k (present_k = 0)              <= 19 - 29.5          -> off
+  - {name: peak_to_identity, source: hue_peak, target: identity, pattern: one_to_one,
+     synapse: {type: fixed, weight: 8.0}}
+  - name: peak_next_door                # the two neighbours on the hue ring, not the cell
+    source: hue_peak
+    target: identity
+    synapse: {type: fixed, weight: 2.0}
+    pattern: one_to_one
+    arborization: {type: rect_window, inner_width: 1, inner_height: 1, outer_width: 1,
+                   outer_height: 3}
   - {name: identity_hold, source: identity, target: identity, pattern: one_to_one,
      synapse: {type: fixed, weight: 5.0}}
-  - name: identity_blocks_neighbours   # the two neighbours on the hue ring, not the cell itself
+  - name: identity_blocks_neighbours
     source: identity
     target: identity
     kind: inhibitory
@@ -256,10 +278,10 @@ connections:
   - {name: bias_size, source: adaptive_bias, target: landmark_size, kind: inhibitory,
      synapse: {type: fixed, weight: 200.0}}
 
-  # --- encounter: on if any window is at the on size, held while any is at the hold size -
+  # --- encounter: on if any pair is at the on size, held while any is at the hold size ---
   # v = 30 n_on + n_hold + 25 (encounter - 1) >= 0.5, with n_on <= n_hold <= 24 the numbers
-  # of channels whose window reaches 7.66 / 6.56. Off: n_hold - 25 < 0.5 unless a window is
-  # at the on size (then >= 30 - 25 = 5). On: 25 - 25 + n_hold >= 0.5 iff n_hold >= 1.
+  # of pairs whose mass reaches 7.5 / 6.5. Off: n_hold - 25 < 0.5 unless a pair is at the
+  # on size (then >= 30 - 25 = 5). On: 25 - 25 + n_hold >= 0.5 iff n_hold >= 1.
   # The "any" takes the maximum over landmarks: one landmark of 8 px starts an encounter,
   # several small ones never do.
   - {name: on_to_encounter, source: near_on, target: encounter,
@@ -270,15 +292,21 @@ connections:
   - {name: bias_encounter, source: adaptive_bias, target: encounter, kind: inhibitory,
      synapse: {type: fixed, weight: 25.0}}
 
-  # --- encounter_id: 4 identity_k + 4 encounter + sum_(j=k-1..k+1) near_hold_j - 8 >= 0.5 -
-  # needs all three: the winner of a landmark that is at the hold size during an encounter.
-  # near_hold arrives with one tick of delay, so that all three stem from the same image.
+  # --- encounter_id: 4 identity_k + 4 encounter + near_hold_(k-1) + near_hold_k - 8 >= 0.5 -
+  # needs all three: the winner of a landmark at the hold size (pair (k-1, k) or (k, k+1))
+  # during an encounter. near_hold arrives one tick late to meet the encounter of its image.
   - {name: identity_to_encounter_id, source: identity, target: encounter_id,
      pattern: one_to_one, synapse: {type: fixed, weight: 4.0}}
   - {name: encounter_to_encounter_id, source: encounter, target: encounter_id,
      synapse: {type: fixed, weight: 4.0}}
   - {name: hold_to_encounter_id, source: near_hold, target: encounter_id, pattern: one_to_one,
-     arborization: {type: rect, width: 1, height: 3}, delay: {type: uniform, value: 1}}
+     delay: {type: uniform, value: 1}}
+  - {name: hold_prev_to_encounter_id, source: near_hold, target: encounter_id,
+     pattern: {type: mapped, source: {region: [1, 1, 1, 23]}, target: {region: [1, 2, 1, 23]}},
+     delay: {type: uniform, value: 1}}
+  - {name: hold_prev_to_encounter_id_wrap, source: near_hold, target: encounter_id,
+     pattern: {type: mapped, source: {region: [1, 24, 1, 1]}, target: {region: [1, 1, 1, 1]}},
+     delay: {type: uniform, value: 1}}
   - {name: bias_encounter_id, source: adaptive_bias, target: encounter_id, kind: inhibitory,
      synapse: {type: fixed, weight: 8.0}}
 

@@ -76,12 +76,12 @@ def test_documented_yaml_example_validates():
 
 
 def test_port_sizes_come_from_params():
-    m, outs, _ = make(camera={"pixels": 90}, proximity={"angles_deg": [0, 90, 180, 270]},
-                      compass={"cells": 6})
+    m, outs, _ = make(camera={"pixels": 90, "colour_sectors": 18, "colour_channels": 12},
+                      proximity={"angles_deg": [0, 90, 180, 270]}, compass={"cells": 6})
     sizes = {k: p.size for k, p in m.outputs.items()}
     assert sizes == {"proximity": 4, "camera_landmark": 90, "camera_hue": 90,
                      "camera_occupancy": 90, "compass": 6, "odometry": 2, "odometry_code": 6,
-                     "odour": 2, "contact": 2}
+                     "odour": 2, "contact": 2, "camera_colour": 18 * 12}
     assert m.inputs["motor"].size == 4
     run(m, outs, FWD, 2)  # steps fine with the custom sizes
 
