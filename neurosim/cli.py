@@ -36,7 +36,7 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 
 def parser() -> argparse.ArgumentParser:
-    """The argument parser (exposed for the docs and tests)."""
+    """Return the argument parser (exposed for the docs and tests)."""
     ap = argparse.ArgumentParser(
         prog="neurosim", description="IQR-style rate-coded neural simulator.", epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -121,6 +121,7 @@ def _load(args, **kw):
 
 
 def cmd_run(args) -> int:
+    """Run a system, writing its trace (``neurosim run``)."""
     from .runner import run
 
     spec = _load(args, seed=args.seed, ticks=args.ticks)
@@ -151,6 +152,7 @@ def cmd_run(args) -> int:
 
 
 def cmd_validate(args) -> int:
+    """Check a system file and print a summary or the resolved YAML (``neurosim validate``)."""
     from .build import build
     from .spec import dump
 
@@ -166,6 +168,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_schedule(args) -> int:
+    """Print one cycle of the tick schedule (``neurosim schedule``)."""
     from .build import build
     from .simulator import Simulator
 
@@ -181,6 +184,7 @@ def cmd_schedule(args) -> int:
 
 
 def cmd_inspect(args) -> int:
+    """Print a summary of a trace file (``neurosim inspect``)."""
     from .trace import Trace
 
     with Trace(args.trace) as tr:
@@ -189,12 +193,14 @@ def cmd_inspect(args) -> int:
 
 
 def cmd_plot(args) -> int:
+    """Plot a trace (``neurosim plot``)."""
     from . import plot
 
     return plot.cmd_plot(args)
 
 
 def cmd_import_iqr(args) -> int:
+    """Import an IQR system file (``neurosim import-iqr``)."""
     from . import iqr
 
     return iqr.cmd_import(args)

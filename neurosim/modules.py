@@ -82,21 +82,24 @@ class Module:
         self.outputs: dict[str, Port] = {}
 
     def init(self, outputs: dict[str, np.ndarray]) -> None:
-        """Called once before the first tick with the output arrays it will write."""
+        """Handle the start of the run (once, before the first tick), given the arrays to write."""
 
     def step(self, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
         """Do one update: read ``inputs`` (group act, this tick), write ``outputs`` in place."""
         raise NotImplementedError
 
     def on_episode_start(self, index: int) -> None:
-        """Called at the start of every episode (index 0 first), before its first tick."""
+        """Handle the start of every episode (index 0 first), before its first tick."""
 
     def on_episode_end(self, index: int, outcome: str) -> dict[str, np.ndarray]:
-        """Called when an episode ends; returns per-episode rows to record (name → array)."""
+        """Handle the end of an episode; return per-episode rows to record (name → array)."""
         return {}
 
     def recordables(self) -> dict[str, np.ndarray]:
-        """Arrays updated in place that are recorded each recorded tick (``/modules/<name>/<key>``)."""
+        """Return the arrays (updated in place) that are recorded each recorded tick.
+
+        Each is written to ``/modules/<name>/<key>``.
+        """
         return {}
 
     def episode_recordables(self) -> dict[str, tuple[int, ...]]:

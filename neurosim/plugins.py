@@ -1,6 +1,8 @@
-"""Plugins: third-party types and modules, registered through the entry-point group
-``neurosim.plugins``. A system lists the plugins it needs under ``plugins:``; an entry point's
-object is a callable that registers its types (e.g. ``synthant = "synthant:register"``).
+"""Plugins: third-party types and modules.
+
+They are registered through the entry-point group ``neurosim.plugins``. A system lists the
+plugins it needs under ``plugins:``; an entry point's object is a callable that registers its
+types (e.g. ``synthant = "synthant:register"``).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ _loaded: set[str] = set()
 
 
 def available() -> dict:
-    """The installed plugins, by name."""
+    """Return the installed plugins, by name."""
     return {ep.name: ep for ep in entry_points(group=GROUP)}
 
 

@@ -15,7 +15,10 @@ from .spec.schema import SystemSpec
 
 
 def make_recorder(built: Built, path: str | Path) -> Recorder:
-    """A recorder for everything the spec's ``record:`` asks for (the file is not touched yet)."""
+    """Return a recorder for everything the spec's ``record:`` asks for.
+
+    The file is not touched yet.
+    """
     spec = built.spec
     rec = spec.record
     series = []

@@ -12,6 +12,9 @@ import numpy as np
 
 
 def stream(seed: int, kind: str, name: str) -> np.random.Generator:
-    """The random generator of component ``name`` of ``kind`` (e.g. ``"group"``, ``"prox"``)."""
+    """Return the random generator of component ``name`` of ``kind``.
+
+    ``kind`` is e.g. ``"group"`` or ``"prox"``.
+    """
     key = zlib.crc32(f"{kind}:{name}".encode())
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(key,))))

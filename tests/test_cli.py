@@ -1,11 +1,11 @@
 """The command line: outputs untouched by bad input, exit codes, schedule, weights files,
 checkpoints through the CLI, plugins."""
 
+import _modules  # noqa: F401  (registers test.echo)
 import h5py
 import numpy as np
 import pytest
 
-import _modules  # noqa: F401  (registers test.echo)
 import neurosim
 from neurosim.build import build
 from neurosim.cli import main

@@ -3,6 +3,7 @@
 import subprocess
 import sys
 
+import _modules  # noqa: F401  (registers test.echo)
 import h5py
 import numpy as np
 import pytest
@@ -13,8 +14,6 @@ import neurosim
 from neurosim.build import build
 from neurosim.errors import SimulationError
 from neurosim.simulator import Simulator
-
-import _modules  # noqa: F401  (registers test.echo)
 
 
 def sim_of(text: str, **kw) -> Simulator:
@@ -169,8 +168,9 @@ connections:
   - {source: noise, target: hidden, pattern: {type: mapped, mode: all},
      arborization: {type: random, count: 3}, delay: {type: random, max: 3},
      synapse: {type: fixed, weight: 0.3}}
-  - {source: hidden, target: hidden, kind: inhibitory, arborization: {type: rect, width: 3, height: 3},
-     pattern: one_to_one, attenuation: {type: gaussian, sigma: 1.0}, synapse: {type: fixed, weight: 0.1}}
+  - {source: hidden, target: hidden, kind: inhibitory,
+     arborization: {type: rect, width: 3, height: 3}, pattern: one_to_one,
+     attenuation: {type: gaussian, sigma: 1.0}, synapse: {type: fixed, weight: 0.1}}
   - {source: hidden, target: out, synapse: {type: hebbian, learning_rate: 0.05, w_max: 1.0},
      delay: {type: block, min: 0, max: 2, width: 2}}
   - {source: noise, target: out, synapse: {type: fixed, weight: 0.05}}
@@ -237,7 +237,7 @@ def test_linear_fast_path_equals_per_synapse_reference():
             expected[(c.name, c.target.name, c.kind)] = tgt
         sim.run(1)
         totals = {}
-        for (name, tname, kind), v in expected.items():
+        for (_name, tname, kind), v in expected.items():
             totals[(tname, kind)] = totals.get((tname, kind), 0) + v
         for c in b.connections.values():
             if not c.spec.component("synapse").cls.linear:

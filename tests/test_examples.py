@@ -35,7 +35,7 @@ def test_hebbian_association_recalls_the_target(root):
     np.testing.assert_allclose(target, [0, 0, 0, 1, 0, 1])  # recall from the cue alone
     w = sim.built.connections["association"]
     c = w.states["weight"]
-    learned = {(int(i), int(j)) for i, j, x in zip(w.post, w.pre, c) if x > 0}
+    learned = {(int(i), int(j)) for i, j, x in zip(w.post, w.pre, c, strict=True) if x > 0}
     assert learned == {(i, j) for i in (3, 5) for j in (0, 2)}
     assert c.max() == pytest.approx(0.5)  # saturated at w_max
 

@@ -37,7 +37,8 @@ seed: 1
 processes:
   net:
     groups:
-      drive: {{shape: {n}, neuron: {{type: random_spike, probability: 1.0, spike_amplitude: {drive}}}}}
+      drive: {{shape: {n}, neuron: {{type: random_spike, probability: 1.0,
+                                     spike_amplitude: {drive}}}}}
       pop: {{shape: {n}, neuron: {{type: linear_threshold, persistence: {decay}}}}}
 connections:
   - {{name: input, source: drive, target: pop, pattern: one_to_one}}

@@ -6,9 +6,15 @@ until the first block boundary); (2) sync: record() + gzip + write, averaged ove
 (4) sim: a 10%-active rate network step (sparse W, 100 synapses/neuron) per tick, with and
 without background recording of its act -> overhead in % of tick time.
 """
-import os, sys, tempfile, time
-import numpy as np, scipy.sparse as sp
+import os
+import tempfile
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
 from neurosim.record import Recorder, Series
+
 
 def make_net(N, rng):
     k = min(N, 100)
@@ -16,9 +22,11 @@ def make_net(N, rng):
     data = ((rng.random(N * k) - 0.5) * 0.3).astype(np.float64)
     return sp.csr_matrix((data, indices, np.arange(0, N * k + 1, k)), shape=(N, N))
 
+
 def run(N, T, mode, sim, tmp):
     rng = np.random.default_rng(0)
-    act = np.zeros(N, dtype=np.float64); vm = np.zeros(N, dtype=np.float64)
+    act = np.zeros(N, dtype=np.float64)
+    vm = np.zeros(N, dtype=np.float64)
     W = make_net(N, rng) if sim else None
     noise = rng.standard_normal((64, N))
     rec = None
@@ -29,8 +37,11 @@ def run(N, T, mode, sim, tmp):
     t0 = time.perf_counter()
     for t in range(T):
         if sim:
-            vm *= 0.9; vm += W @ act; vm += noise[t % 64]
-            np.maximum(vm - 1.0, 0.0, out=act); np.minimum(act, 1.0, out=act)
+            vm *= 0.9
+            vm += W @ act
+            vm += noise[t % 64]
+            np.maximum(vm - 1.0, 0.0, out=act)
+            np.minimum(act, 1.0, out=act)
         else:
             act[t % N] = t  # cheap change so rows differ
         if rec is not None:
@@ -41,6 +52,7 @@ def run(N, T, mode, sim, tmp):
     if rec is not None:
         rec.close()
     return dt / T * 1e6
+
 
 def copy_only(N, tmp):
     act = np.random.default_rng(0).random(N)
@@ -59,8 +71,10 @@ def copy_only(N, tmp):
     rec.close()
     return best * 1e6
 
+
 with tempfile.TemporaryDirectory() as tmp:
-    print(f"{'N':>7} {'copy':>8} {'sync':>9} {'bg e2e':>9} {'tick':>9} {'tick+rec':>9} {'ovh':>6} {'tick+sync':>9} {'ovh':>6}")
+    print(f"{'N':>7} {'copy':>8} {'sync':>9} {'bg e2e':>9} {'tick':>9} {'tick+rec':>9} "
+          f"{'ovh':>6} {'tick+sync':>9} {'ovh':>6}")
     for N in (100, 1000, 10_000, 100_000):
         T = {100: 30000, 1000: 20000, 10_000: 3000, 100_000: 300}[N]
         c = copy_only(N, tmp)
@@ -69,5 +83,6 @@ with tempfile.TemporaryDirectory() as tmp:
         base = run(N, T, None, True, tmp)
         withrec = run(N, T, "bg", True, tmp)
         withsync = run(N, T, "sync", True, tmp)
-        print(f"{N:>7} {c:8.2f} {s:9.1f} {b:9.1f} {base:9.1f} {withrec:9.1f} {100*(withrec/base-1):5.1f}%"
+        print(f"{N:>7} {c:8.2f} {s:9.1f} {b:9.1f} {base:9.1f} {withrec:9.1f} "
+              f"{100*(withrec/base-1):5.1f}%"
               f" {withsync:9.1f} {100*(withsync/base-1):5.1f}%", flush=True)

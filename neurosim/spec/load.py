@@ -1,4 +1,7 @@
-"""Loading a system: read YAML, merge includes, apply ``--set`` overrides, validate, resolve types."""
+"""Loading a system.
+
+Read YAML, merge includes, apply ``--set`` overrides, validate, resolve types.
+"""
 
 from __future__ import annotations
 
@@ -111,7 +114,8 @@ def apply_override(data: dict, pos: dict, text: str) -> None:
             if idx is None:
                 names = [str(x.get("name")) for x in node if isinstance(x, dict) and "name" in x]
                 raise ConfigError(
-                    f"no entry '{part}' in {'.'.join(map(str, path))}{reg.did_you_mean(part, names)}",
+                    f"no entry '{part}' in {'.'.join(map(str, path))}"
+                    f"{reg.did_you_mean(part, names)}",
                     where, key)
             part = idx
         elif not isinstance(node, dict):
@@ -202,8 +206,11 @@ def validate(data: dict, pos: dict, source: str) -> SystemSpec:
 
 
 def _validate_strict(model, data):
-    """Validate YAML data strictly, as JSON: no silent coercion ("3" is not 3, true is not 1),
-    but YAML sequences do fill tuple fields (pydantic's strict Python mode would refuse them)."""
+    """Validate YAML data strictly, as JSON.
+
+    No silent coercion ("3" is not 3, true is not 1), but YAML sequences do fill tuple fields
+    (pydantic's strict Python mode would refuse them).
+    """
     return model.model_validate_json(json.dumps(data, allow_nan=True), strict=True)
 
 
@@ -222,7 +229,9 @@ DEFAULT_TYPES = {"neuron": "linear_threshold", "synapse": "fixed", "pattern": "a
 
 
 def _expand_shorthands(data: dict) -> dict:
-    """``neuron: sigmoid`` means ``neuron: {type: sigmoid}``; a mapping without ``type`` gets
+    """Expand component shorthands in place and return ``data``.
+
+    ``neuron: sigmoid`` means ``neuron: {type: sigmoid}``; a mapping without ``type`` gets
     the default type (so ``--set connections.x.synapse.weight=0.5`` works on a default synapse).
     """
 
@@ -323,7 +332,10 @@ def _name_connections(conns: list[ConnectionSpec]) -> None:
 
 
 def dump(spec: SystemSpec) -> str:
-    """The resolved system as YAML (includes merged, overrides applied, defaults filled in)."""
+    """Return the resolved system as YAML.
+
+    Includes are merged, overrides applied and defaults filled in.
+    """
     data = spec.model_dump(mode="json", exclude={"include"})
     data["connections"] = [
         {k: v for k, v in c.items() if v is not None} for c in data["connections"]

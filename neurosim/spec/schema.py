@@ -94,7 +94,7 @@ class ProcessSpec(Strict):
     doc: str = ""
 
 
-WeightsValue = Union[list[Any], str, dict[str, Any], float, int]
+WeightsValue = list[Any] | str | dict[str, Any] | float | int
 
 
 class ConnectionSpec(Strict):
@@ -118,7 +118,10 @@ class ConnectionSpec(Strict):
     _c: dict[str, Component] = PrivateAttr(default_factory=dict)
 
     def component(self, field: str) -> Component:
-        """The resolved component of ``field`` (synapse, pattern, arborization, delay, attenuation)."""
+        """Return the resolved component of ``field``.
+
+        ``field`` is one of synapse, pattern, arborization, delay, attenuation.
+        """
         return self._c[field]
 
 
@@ -173,7 +176,7 @@ class SystemSpec(Strict):
     _data: dict = PrivateAttr(default_factory=dict)
 
     def where(self, path: tuple, key: bool = False) -> Location:
-        """The source location of ``path`` (or of its nearest ancestor that has one)."""
+        """Return the source location of ``path`` (or of its nearest ancestor that has one)."""
         return locate(self._positions, path, key, self._source)
 
     @property
@@ -191,7 +194,10 @@ class SystemSpec(Strict):
         return {g: gs for p in self.processes.values() for g, gs in p.groups.items()}
 
     def data(self) -> dict:
-        """The resolved plain data (includes merged, overrides applied) this spec came from."""
+        """Return the resolved plain data this spec came from.
+
+        Includes are merged and overrides applied.
+        """
         return self._data
 
 
@@ -212,7 +218,7 @@ def locate(positions: dict, path: tuple, key: bool, source: str) -> Location:
 
 
 def _unwrap(ann: Any) -> list[Any]:
-    """The candidate classes an annotation can hold (through Optional, Union, Annotated)."""
+    """Return the candidate classes an annotation can hold (through Optional, Union, Annotated)."""
     origin = get_origin(ann)
     if origin is Annotated:
         return _unwrap(get_args(ann)[0])
@@ -225,7 +231,7 @@ def _unwrap(ann: Any) -> list[Any]:
 
 
 def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str]:
-    """The field names allowed at ``loc`` (relative to ``model``), for 'did you mean'."""
+    """Return the field names allowed at ``loc`` (relative to ``model``), for 'did you mean'."""
     candidates: list[Any] = [model]
     for part in loc:
         nxt: list[Any] = []
@@ -291,7 +297,7 @@ def _best_per_key(errors: list[ConfigError], kinds: list[str]) -> list[ConfigErr
     A value checked against ``list[int] | int`` fails both branches; the useful message is the
     branch that matched the type (e.g. "must be >= 1"), not "should be a valid list".
     """
-    ranked = sorted(zip(errors, kinds), key=lambda ek: ek[1].endswith("_type"))
+    ranked = sorted(zip(errors, kinds, strict=True), key=lambda ek: ek[1].endswith("_type"))
     keys = [e.key or "" for e in errors]
     seen, unique = set(), []
     for e, kind in ranked:

@@ -55,24 +55,31 @@ def _loc(path: str, mark: Any) -> Location:
 
 
 def read_text(path: Path, where: Location | None = None) -> str:
-    """Read a system file as UTF-8 text, turning every reason it cannot be used into a ConfigError."""
+    """Read a system file as UTF-8 text.
+
+    Every reason it cannot be used is turned into a ConfigError.
+    """
     shown = str(path)
     try:
         raw = path.read_bytes()
     except FileNotFoundError:
         raise ConfigError(f"file not found: {shown}", where or Location(shown)) from None
     except IsADirectoryError:
-        raise ConfigError(f"is a directory, not a YAML file: {shown}", where or Location(shown)) from None
+        raise ConfigError(f"is a directory, not a YAML file: {shown}",
+                          where or Location(shown)) from None
     except OSError as exc:
-        raise ConfigError(f"cannot read {shown}: {exc.strerror}", where or Location(shown)) from None
+        raise ConfigError(f"cannot read {shown}: {exc.strerror}",
+                          where or Location(shown)) from None
     if b"\x00" in raw:
         raise ConfigError("binary file, expected YAML text", Location(shown, 1, 1))
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         line = raw[: exc.start].count(b"\n") + 1
-        raise ConfigError("not UTF-8 text (binary file?), expected YAML", Location(shown, line, 1)) from None
-    if not text.strip() or all(ln.lstrip().startswith("#") or not ln.strip() for ln in text.splitlines()):
+        raise ConfigError("not UTF-8 text (binary file?), expected YAML",
+                          Location(shown, line, 1)) from None
+    if not text.strip() or all(ln.lstrip().startswith("#") or not ln.strip()
+                               for ln in text.splitlines()):
         raise ConfigError("empty file, expected a YAML mapping", Location(shown, 1, 1))
     m = _TAB_INDENT.search(text)
     if m:
@@ -138,7 +145,8 @@ def _convert(loader: _Loader, node: yaml.Node, at: tuple, path: str, pos: Positi
         for key_node, value_node in node.value:
             key = loader.construct_object(key_node, deep=True)
             if not isinstance(key, (str, int, float, bool)) or key is None:
-                raise ConfigError("mapping keys must be plain scalars", _loc(path, key_node.start_mark))
+                raise ConfigError("mapping keys must be plain scalars",
+                                  _loc(path, key_node.start_mark))
             key = str(key)
             if key in out:
                 first = pos[at + (key,)][0]
@@ -161,7 +169,10 @@ def _convert(loader: _Loader, node: yaml.Node, at: tuple, path: str, pos: Positi
 
 
 def parse_scalar(text: str, where: Location) -> Any:
-    """Parse a ``--set`` value as a YAML value, so ``1e-3``, ``true`` and ``[1, 2]`` get their types."""
+    """Parse a ``--set`` value as a YAML value.
+
+    This way ``1e-3``, ``true`` and ``[1, 2]`` get their types.
+    """
     try:
         data, _ = parse(text, where.file) if text.strip() else ("", {})
     except ConfigError as exc:
