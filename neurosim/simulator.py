@@ -20,6 +20,7 @@ import numpy as np
 
 from .build import Built, LinearBlock, schedule_cycle
 from .errors import ConfigError, SimulationError
+from .events import EdgeDetector
 from .ops import (
     Operation,
     apply_stimulus,
@@ -74,6 +75,7 @@ class Simulator:
             for k in range(self.cycle)]
         self._stims = tuple(op.step for op in self.stim_ops)
         self._conns = tuple(op.step for op in self.conn_ops)
+        self.detectors = [EdgeDetector(built, i) for i in range(len(self.spec.record.events))]
         ep = self.spec.episodes
         self.episode_count = ep.count if ep else None
         self.timeout = ep.timeout if ep else None
@@ -134,6 +136,8 @@ class Simulator:
         rec_every = self.spec.record.every
         record = recorder.record if recorder is not None else None
         modules = tuple(built.modules.values())
+        detectors = tuple(self.detectors)
+        emit = recorder.event if recorder is not None else None
         end = self.tick + ticks
         reported = self.tick
         status = "done"
@@ -148,6 +152,8 @@ class Simulator:
                     f(t)
                 if not math.isfinite(pool.sum()):
                     self._raise_nonfinite(t)
+                for d in detectors:
+                    d.step(t, self.episode, emit)
                 for bm in due_modules[k]:
                     bm.ctx.tick = t
                     bm.module.step(bm.inputs, bm.outputs)
@@ -264,6 +270,7 @@ class Simulator:
                             "rng": bm.ctx.rng.bit_generator.state,
                             "tick": bm.ctx.tick, "episode": bm.ctx.episode}
                         for n, bm in b.modules.items()},
+            "detectors": [d.above for d in self.detectors],
         }
 
     def set_state(self, st: dict) -> None:
@@ -294,6 +301,8 @@ class Simulator:
                 np.copyto(bm.outputs[k], v)
             bm.ctx.rng.bit_generator.state = ms["rng"]
             bm.ctx.tick, bm.ctx.episode = ms["tick"], ms["episode"]
+        for d, above in zip(self.detectors, st.get("detectors", []), strict=False):
+            d.above = above
 
     def save(self, path: str | Path) -> None:
         """Write a checkpoint file (a pickle: load only checkpoints you trust)."""

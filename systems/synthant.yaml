@@ -26,3 +26,5 @@ record:
     identity: [act]
     avoid_on: [act]
     chemo_on: [act]
+  events:                   # one /events row per encounter onset, with the identity seen
+    - {group: encounter_id, kind: encounter, payload: [landmark_size]}

@@ -133,3 +133,31 @@ def test_checkpoint_and_restore_from_the_cli(write, tmp_path):
 
 def test_the_synthant_plugin_is_an_entry_point():
     assert "synthant" in available()
+
+
+def test_group_events_are_rising_edges(write, tmp_path):
+    text = """
+neurosim: 1
+ticks: 30
+processes:
+  p:
+    groups:
+      a: {shape: 2}
+      b: {shape: 3}
+stimuli:
+  - {group: a, mode: clamp, values: [0.0, 1.0], from_tick: 5, to_tick: 9}
+  - {group: a, mode: clamp, values: [1.0, 0.0], from_tick: 20, to_tick: 21}
+  - {group: b, mode: clamp, values: [0.0, 0.5, 0.0], from_tick: 20, to_tick: 20}
+record:
+  events:
+    - {group: a, kind: pulse, payload: [b]}
+"""
+    out = tmp_path / "ev.h5"
+    assert main(["run", str(write(text)), "-o", str(out), "--quiet"]) == 0
+    from neurosim.trace import Trace
+
+    with Trace(out) as tr:
+        ev = tr.events("pulse")
+    assert [e["tick"] for e in ev] == [5, 20]
+    assert ev[0]["payload"]["a"] == {"cells": [1], "values": [1.0]}
+    assert ev[1]["payload"]["b"] == {"cells": [1], "values": [0.5]}

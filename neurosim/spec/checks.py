@@ -95,6 +95,11 @@ def check_references(spec: SystemSpec, errors: list) -> None:
                         f"{did_you_mean(st, syn.cls.states)}; states: "
                         f"{', '.join(syn.cls.states) or 'none'}", spec.where(path + (j,)),
                         ".".join(map(str, path))))
+    for i, ev in enumerate(spec.record.events):
+        path = ("record", "events", i)
+        _ref(spec, ev.group, path + ("group",), groups, "group", errors)
+        for j, g in enumerate(ev.payload):
+            _ref(spec, g, path + ("payload", j), groups, "group", errors)
     modules = {p: proc.module for p, proc in spec.processes.items() if proc.module is not None}
     for j, mname in enumerate(spec.record.modules or []):
         _ref(spec, mname, ("record", "modules", j), modules, "process with a module", errors)

@@ -136,6 +136,15 @@ class StimulusSpec(Strict):
     every: PosInt = 1
 
 
+class EventSpec(Strict):
+    """An event detector: a ``kind`` event each time ``group``'s activity rises to ``threshold``."""
+
+    group: str
+    kind: str
+    threshold: float = 0.5
+    payload: list[str] = []
+
+
 class RecordSpec(Strict):
     """What goes into the trace and how often."""
 
@@ -143,6 +152,7 @@ class RecordSpec(Strict):
     groups: dict[str, list[str] | str] = {}
     connections: dict[str, list[str] | str] = {}
     modules: list[str] | None = None
+    events: list[EventSpec] = []
     flush_seconds: Annotated[float, Field(gt=0)] = 1.0
 
 

@@ -68,3 +68,11 @@ def test_path_integrator_tracks_the_pose(ant_trace):
         dist = np.abs(np.diff(pose[i0:i1, :2], axis=0)).sum()
         # odometry and compass noise (5 %, 2 deg) and collisions: a few percent of the path
         assert np.hypot(*(decoded - true)) < 0.05 * dist + 0.05
+
+
+def test_encounters_are_events_with_an_identity(ant_trace):
+    with Trace(ant_trace) as tr:
+        ev = tr.events("encounter")
+        assert ev, "the ant passed no landmark"
+        for e in ev:
+            assert len(e["payload"]["encounter_id"]["cells"]) >= 1
