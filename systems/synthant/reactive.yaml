@@ -63,11 +63,24 @@ connections:
     target: avoid_on
     pattern: {type: tuples, tuples: [{source: [[1, 1], [2, 1], [3, 1], [7, 1], [8, 1]],
                                       target: [[1, 1]]}]}
-  - name: rays_to_turn        # post x pre: rows [left, right], columns rays 0..315 deg
+  # turn away from the side that reads more: left <- right-side rays minus left-side rays
+  # and vice versa (post x pre: rows [left, right], columns rays 0..315 deg); ray 0 (ahead)
+  # counts for the right side, so an obstacle dead ahead turns the robot left
+  - name: rays_to_turn
     source: prox
     target: avoid_turn
     weights: [[4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 4.0, 6.0],
               [0.0, 6.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0]]
+  - name: rays_against_turn
+    source: prox
+    target: avoid_turn
+    kind: inhibitory
+    weights: [[0.0, 6.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+              [4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 4.0, 6.0]]
+  # a symmetric reading (facing into a corner) cancels out: avoid_on then biases the turn
+  # to the left, and the two cells inhibit each other, so one turn wins and lasts
+  - {name: avoid_bias, source: avoid_on, target: avoid_turn,
+     pattern: {type: tuples, tuples: [{source: [[1, 1]], target: [[1, 1]]}]}}
   - {name: avoid_compete, source: avoid_turn, target: avoid_turn, kind: inhibitory,
      weights: [[0.0, 2.0], [2.0, 0.0]]}
   - {name: blocked_ahead, source: prox, target: motor, kind: inhibitory,
