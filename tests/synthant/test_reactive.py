@@ -22,6 +22,7 @@ processes:
       params:
         arena: {{kind: explicit, width: 3.0, height: 3.0, nest: [1.5, 1.5], feeder: [0.8, 2.2],
                 landmarks: []}}
+        end_on_goal: false
         {extra_params}
 {stimuli}
 """
