@@ -20,9 +20,10 @@ processes:
   arena:
     module:
       params:
-        arena: {{kind: explicit, width: 3.0, height: 3.0, nest: [1.5, 1.5], feeder: [0.8, 2.2],
+        arena: {{kind: explicit, width: 3.0, height: 3.0, nest: [1.5, 1.5], feeder: [2.0, 2.2],
                 landmarks: []}}
         end_on_goal: false
+        odour: {{sigma: 0.05}}     # a faint plume: chemosearch (which subsumes homing) stays out
         {extra_params}
 {stimuli}
 """
