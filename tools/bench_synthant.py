@@ -29,7 +29,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def make(system: Path, out: Path):
-    built = build(neurosim.load(system))
+    # enough episodes that the run never ends early: every timed tick is a real tick
+    spec = neurosim.load(system)
+    overrides = ["episodes.count=1000000"] if spec.episodes else []
+    built = build(neurosim.load(system, overrides))
     sim = Simulator(built)
     rec = make_recorder(built, out)
     rec.open()
@@ -42,8 +45,9 @@ def plain_rate(system: Path, ticks: int, repeats: int, tmp: Path) -> float:
         sim, rec = make(system, tmp / f"plain{k}.h5")
         sim.run(100, rec)  # warm up
         t0 = time.perf_counter()
+        start = sim.tick
         sim.run(ticks, rec)
-        rates.append(ticks / (time.perf_counter() - t0))
+        rates.append((sim.tick - start) / (time.perf_counter() - t0))
         rec.close()
     return statistics.median(rates)
 
