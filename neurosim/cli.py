@@ -17,12 +17,13 @@ from .errors import ConfigError, NeurosimError, SimulationError
 log = logging.getLogger("neurosim")
 
 EPILOG = """examples:
-  neurosim import-iqr Lego.iqr -o lego.yaml
   neurosim run systems/synthant.yaml -o traces/ant.h5 --seed 3
   neurosim run systems/examples/wta_ring.yaml --set ticks=500 --set seed=2
   neurosim validate systems/synthant.yaml
   neurosim schedule systems/synthant.yaml
   neurosim inspect traces/ant.h5
+  neurosim plot traces/ant.h5 --kind trajectory
+  neurosim import-iqr Lego.iqr -o lego.yaml
 
 exit codes: 0 success, 2 bad input (config, usage, unreadable file), 1 failure during a run.
 """
