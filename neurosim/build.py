@@ -248,7 +248,6 @@ def build(spec: SystemSpec, seed: int | None = None, fuse: bool = True) -> Built
                   layout=layout)
     built.modules = _build_modules(spec, groups, built.modout, seed)
     built.propagation = _propagation(built, fuse)
-    bind_module_inputs(built)
     return built
 
 
@@ -257,20 +256,17 @@ def _build_groups(spec: SystemSpec, seed: int) -> dict[str, Group]:
     for pname, proc in spec.processes.items():
         if proc.offset >= proc.every:
             raise BuildError("offset must be smaller than every",
-                             spec.where(("processes", pname, "offset")),
-                             f"processes.{pname}.offset")
+                             *spec.at(("processes", pname, "offset")))
         for gname, g in proc.groups.items():
             try:
                 topo = topology_of(g)
             except BuildError as exc:
-                raise BuildError(exc.message, spec.where(g._path + ("topology",)),
-                                 ".".join(g._path + ("topology",))) from None
+                raise BuildError(exc.message, *spec.at(g._path + ("topology",))) from None
             if topo.size < 1:
-                raise BuildError("a group needs at least one cell", spec.where(g._path),
-                                 ".".join(g._path))
+                raise BuildError("a group needs at least one cell", *spec.at(g._path))
             if "act" not in g.neuron_type.cls.all_states():
                 raise BuildError(f"neuron type '{g.neuron_type.type}' has no state 'act'",
-                                 spec.where(g._path), ".".join(g._path))
+                                 *spec.at(g._path))
             groups[gname] = Group(gname, pname, g, topo, rng=stream(seed, "group", gname))
     return dict(sorted(groups.items()))
 
@@ -338,10 +334,6 @@ def _allocate_pool(batches: list[Batch]) -> tuple[np.ndarray, tuple, int]:
     return pool, tuple(sorted(layout)), n_cells
 
 
-def _where(spec: SystemSpec, c: ConnectionSpec, field_: str):
-    return spec.where(c._path + (field_,)), ".".join(map(str, c._path + (field_,)))
-
-
 def _build_connection(spec: SystemSpec, c: ConnectionSpec, groups: dict[str, Group],
                       seed: int) -> Connection:
     src, tgt = groups[c.source], groups[c.target]
@@ -350,16 +342,16 @@ def _build_connection(spec: SystemSpec, c: ConnectionSpec, groups: dict[str, Gro
     try:
         syn = expand(pat.cls, pat.params, arb.cls, arb.params, src.topology, tgt.topology, rng)
     except BuildError as exc:
-        raise BuildError(f"connection '{c.name}': {exc.message}", *_where(spec, c, "pattern")) \
-            from None
+        raise BuildError(f"connection '{c.name}': {exc.message}",
+                         *spec.at(c._path + ("pattern",))) from None
     fields = {}
     for f, fn in (("delay", delay_values), ("attenuation", gain_values)):
         comp = c.component(f)
         try:
             fields[f] = fn(comp.cls, comp.params, syn.dist, rng)
         except BuildError as exc:
-            raise BuildError(f"connection '{c.name}': {exc.message}", *_where(spec, c, f)) \
-                from None
+            raise BuildError(f"connection '{c.name}': {exc.message}",
+                             *spec.at(c._path + (f,))) from None
     synapse = c.component("synapse")
     n = len(syn.pre)
     if c.weights is not None:
@@ -376,7 +368,7 @@ def _build_connection(spec: SystemSpec, c: ConnectionSpec, groups: dict[str, Gro
 
 
 def _explicit_weights(spec: SystemSpec, c: ConnectionSpec, syn, n_pre: int, n_post: int):
-    where, key = _where(spec, c, "weights")
+    where, key = spec.at(c._path + ("weights",))
     base = Path(spec.where(c._path).file).parent
     w = load_weights(c.weights, where, key, base)
     n = len(syn.pre)
@@ -417,36 +409,25 @@ def _build_modules(spec: SystemSpec, groups: dict[str, Group], modout: np.ndarra
                     raise BuildError(
                         f"module '{comp.type}' has no {side[:-1]} port '{port}'"
                         f"{did_you_mean(port, ports)}; ports: {', '.join(ports) or 'none'}",
-                        spec.where(path, key=True), ".".join(path))
+                        *spec.at(path, key=True))
                 g = groups[gname]
                 if ports[port].size != g.size:
                     raise BuildError(
                         f"port '{port}' of module '{comp.type}' has {ports[port].size} cells but "
-                        f"group '{gname}' has {g.size}", spec.where(path), ".".join(path))
+                        f"group '{gname}' has {g.size}", *spec.at(path))
             for port, p in ports.items():
-                if side == "inputs":
-                    gname = binding.get(port)
-                    arrays[port] = None if gname is None else gname  # bound to act after pool
-                elif port in binding:
+                if port not in binding:
+                    arrays[port] = np.zeros(p.size)
+                elif side == "inputs":
+                    arrays[port] = groups[binding[port]].states["act"]
+                else:
                     g = groups[binding[port]]
                     # the first port feeding a group writes straight into modout, so the
                     # group reads all its module input with the ring in one add per tick
                     arrays[port] = modout[g.cells] if not g.module_inputs else np.zeros(p.size)
                     g.module_inputs.append(arrays[port])
-                else:
-                    arrays[port] = np.zeros(p.size)
         out[pname] = BoundModule(pname, module, ctx, inputs, outputs, proc.every, proc.offset)
     return out
-
-
-def bind_module_inputs(built: Built) -> None:
-    """Point each module input port at its group's ``act`` (after the pool exists)."""
-    for bm in built.modules.values():
-        for port, gname in list(bm.inputs.items()):
-            if isinstance(gname, str):
-                bm.inputs[port] = built.groups[gname].states["act"]
-            elif gname is None:
-                bm.inputs[port] = np.zeros(bm.module.inputs[port].size)
 
 
 def _connection_matrix(c: Connection, d: int) -> sp.csr_matrix:
@@ -471,10 +452,16 @@ def _propagation(built: Built, fuse: bool) -> list[LinearBlock | Connection]:
     n = built.n_cells
     conns = list(built.connections.values())  # by name
     if not fuse:
-        return [c if not c.linear else LinearBlock((c.name,), [
-            LinearTerm(int(d), _connection_matrix(c, int(d)), c.kind * n + c.target.cells.start,
-                       c.source.cells.start) for d in np.unique(c.delay)], False)
-            for c in conns if c.n or not c.linear]
+        unfused: list[LinearBlock | Connection] = []
+        for c in conns:
+            if not c.linear:
+                unfused.append(c)
+            elif c.n:
+                terms = [LinearTerm(int(d), _connection_matrix(c, int(d)),
+                                    c.kind * n + c.target.cells.start, c.source.cells.start)
+                         for d in np.unique(c.delay)]
+                unfused.append(LinearBlock((c.name,), terms, False))
+        return unfused
     seen: dict[tuple[str, int], int] = {}  # learning connections so far, per (target, kind)
     rank: dict[str, int] = {}
     for c in conns:

@@ -707,14 +707,10 @@ class _Importer:
         shape = []
         for attr in ("hcount", "vcount"):
             text = topo.get(attr, "1")
-            try:
-                n = int(round(float(text)))
-            except ValueError:
-                n = 0
-            if n < 1 or str(n) != text.strip():
+            n, exact = _positive_int(text)
+            if not exact:
                 self.note(topo, path + ("shape",), f"{attr}='{text}' is not a size >= 1; "
-                          f"{max(n, 1)} is used", what)
-                n = max(n, 1)
+                          f"{n} is used", what)
             shape.append(n)
         out["shape"] = shape
         wrap_x = _true(topo.get("cylinderVert"))
@@ -880,14 +876,10 @@ class _Importer:
             box = []
             for attr in ("xstart", "ystart", "width", "height"):
                 text = el.get(attr, "1")
-                try:
-                    v = int(round(float(text)))
-                except ValueError:
-                    v = 0
-                if v < 1 or str(v) != text.strip():
+                v, exact = _positive_int(text)
+                if not exact:
                     self.note(el, path, f"{side} Region {attr}='{text}' is not an integer "
-                              f">= 1; {max(v, 1)} is used", what)
-                    v = max(v, 1)
+                              f">= 1; {v} is used", what)
                 box.append(v)
             return {"region": self.fit_region(box, group, el, path, what, side)}
         if el.tag == "List" and lists:
@@ -1078,6 +1070,15 @@ class _Importer:
                           f"fails at start); bound to the target's '{default}'", what)
                 out[ns_in] = default
         return out
+
+
+def _positive_int(text: str) -> tuple[int, bool]:
+    """Read an IQR integer attribute as ``(value >= 1, whether the text was exactly it)``."""
+    try:
+        n = int(round(float(text)))
+    except ValueError:
+        n = 0
+    return max(n, 1), n >= 1 and str(n) == text.strip()
 
 
 def _true(text: str | None) -> bool:

@@ -266,11 +266,11 @@ def propagate_connection(built: Built, c: Connection) -> Operation:
             fb_reads.append((src, y[fb], post, None, None))
         else:
             hist = np.zeros((max_d + 1, c.target.size))
-            c.history[fb] = hist
+            c.history[fb] = hist  # reset and restored in place, so the flat view stays bound
             # flat index of (slot, post) for each residue of t, precomputed
             idx = np.stack([((r - c.delay) % (max_d + 1)) * c.target.size + post
                             for r in range(max_d + 1)])
-            fb_reads.append((src, y[fb], None, hist, idx))
+            fb_reads.append((src, y[fb], None, (hist, hist.reshape(-1)), idx))
     sums = []
     for d in np.unique(c.delay):
         sel = c.delay == d
@@ -282,13 +282,14 @@ def propagate_connection(built: Built, c: Connection) -> Operation:
 
     def step(t):
         np.take(pre_act, pre, out=x)
-        for src, dst, idx0, hist, idx in fb_reads:
-            if hist is None:
+        for src, dst, idx0, ring, idx in fb_reads:
+            if ring is None:
                 np.take(src, idx0, out=dst)
             else:
-                r = t % hist.shape[0]
+                hist, flat = ring
+                r = t % len(idx)
                 hist[r] = src
-                np.take(hist.ravel(), idx[r], out=dst)
+                np.take(flat, idx[r], out=dst)
         update()
         for lag, f in sums:
             f(out, rows[(t + lag) % depth])

@@ -22,7 +22,6 @@ from .build import Built, LinearBlock, schedule_cycle
 from .errors import ConfigError, SimulationError
 from .events import EdgeDetector
 from .ops import (
-    Operation,
     apply_stimulus,
     integrate_batch,
     propagate_connection,
@@ -59,7 +58,6 @@ class Simulator:
         self._started = False
         self.cycle = schedule_cycle(built)
         self.group_ops = [integrate_batch(b) for b in built.batches]
-        _check_writers(self.group_ops)
         due = [[b for b in built.batches if k % b.every == b.offset] for k in range(self.cycle)]
         # one ReadInputs per cycle position: it runs every tick (it also clears the ring slot)
         self.input_ops = [read_inputs(built, bs) for bs in due]
@@ -335,12 +333,3 @@ class _at_tick:
         if kind is SimulationError and "at tick" not in str(exc):
             raise SimulationError(f"{exc} at tick {self.sim.tick}") from None
         return False
-
-
-def _check_writers(ops: list[Operation]) -> None:
-    seen: dict[str, str] = {}
-    for op in ops:
-        for w in op.writes:
-            if w in seen:
-                raise SimulationError(f"{w} is written by both {seen[w]} and {op.name}")
-            seen[w] = op.name

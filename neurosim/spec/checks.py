@@ -11,8 +11,7 @@ def _ref(spec: SystemSpec, name: str, path: tuple, known: dict, what: str, error
     if name in known:
         return True
     errors.append(ConfigError(
-        f"no {what} named '{name}'{did_you_mean(name, known)}", spec.where(path),
-        ".".join(map(str, path))))
+        f"no {what} named '{name}'{did_you_mean(name, known)}", *spec.at(path)))
     return False
 
 
@@ -31,21 +30,18 @@ def check_references(spec: SystemSpec, errors: list) -> None:
                     errors.append(ConfigError(
                         f"synapse type '{syn.type}' has no feedback input '{fb}'"
                         f"{did_you_mean(fb, syn.cls.feedback)}",
-                        spec.where(c._path + ("feedback", fb), key=True),
-                        ".".join(map(str, c._path + ("feedback", fb)))))
+                        *spec.at(c._path + ("feedback", fb), key=True)))
             for fb, state in binding.items():
                 if fb in syn.cls.feedback and state not in tgt_states:
                     errors.append(ConfigError(
                         f"synapse '{syn.type}' reads feedback '{fb}' from state '{state}', but "
                         f"target '{c.target}' ({groups[c.target].neuron_type.type}) offers "
-                        f"{', '.join(tgt_states)}", spec.where(c._path + ("synapse",)),
-                        ".".join(map(str, c._path + ("synapse",)))))
+                        f"{', '.join(tgt_states)}", *spec.at(c._path + ("synapse",))))
     names = [c.name for c in spec.connections]
     for c in spec.connections:
         if names.count(c.name) > 1:
             errors.append(ConfigError(f"two connections are named '{c.name}'",
-                                      spec.where(c._path + ("name",)),
-                                      ".".join(map(str, c._path + ("name",)))))
+                                      *spec.at(c._path + ("name",))))
     for pname, proc in spec.processes.items():
         m = proc.module
         if m is None:
@@ -68,11 +64,10 @@ def check_references(spec: SystemSpec, errors: list) -> None:
                     errors.append(ConfigError(
                         f"values must be one number or {n} numbers for group '{s.group}' "
                         f"(got {size if size >= 0 else 'a non-numeric list'})",
-                        spec.where(("stimuli", i, "values")), f"stimuli.{i}.values"))
+                        *spec.at(("stimuli", i, "values"))))
             if s.to_tick is not None and s.to_tick < s.from_tick:
                 errors.append(ConfigError("to_tick must be >= from_tick",
-                                          spec.where(("stimuli", i, "to_tick")),
-                                          f"stimuli.{i}.to_tick"))
+                                          *spec.at(("stimuli", i, "to_tick"))))
     for gname, states in spec.record.groups.items():
         path = ("record", "groups", gname)
         if _ref(spec, gname, path, groups, "group", errors):

@@ -261,11 +261,11 @@ def resolve(registry: reg.Registry, raw: dict | str, path: tuple, spec: SystemSp
     raw = {"type": raw} if isinstance(raw, str) else dict(raw)
     if "type" not in raw:
         errors.append(ConfigError(f"missing 'type' (one of: {', '.join(registry.names())})",
-                                  spec.where(path, key=True), ".".join(map(str, path))))
+                                  *spec.at(path, key=True)))
         return None
     name = raw.pop("type")
     try:
-        cls = registry.get(name, spec.where(path + ("type",)), ".".join(map(str, path + ("type",))))
+        cls = registry.get(name, *spec.at(path + ("type",)))
     except ConfigError as exc:
         errors.append(exc)
         return None
@@ -281,7 +281,7 @@ def resolve(registry: reg.Registry, raw: dict | str, path: tuple, spec: SystemSp
     check = getattr(cls, "check", None)
     msg = check(params) if check else None
     if msg:
-        errors.append(ConfigError(msg, spec.where(path), ".".join(map(str, path))))
+        errors.append(ConfigError(msg, *spec.at(path)))
         return None
     return Component(name, cls, params, path)
 
@@ -298,7 +298,7 @@ def _resolve_components(spec: SystemSpec, errors: list) -> None:
             if gname in seen:
                 errors.append(ConfigError(
                     f"group '{gname}' is defined in processes '{seen[gname]}' and '{pname}'; "
-                    "group names are global", spec.where(g._path, key=True), ".".join(g._path)))
+                    "group names are global", *spec.at(g._path, key=True)))
             seen[gname] = pname
             g._neuron = resolve(reg.NEURONS, g.neuron, g._path + ("neuron",), spec, errors)
     for i, c in enumerate(spec.connections):

@@ -189,6 +189,10 @@ class SystemSpec(Strict):
         """Return the source location of ``path`` (or of its nearest ancestor that has one)."""
         return locate(self._positions, path, key, self._source)
 
+    def at(self, path: tuple, key: bool = False) -> tuple[Location, str]:
+        """Return ``(where(path, key), dotted path)``: the location and key of a ConfigError."""
+        return self.where(path, key), ".".join(map(str, path))
+
     @property
     def run_ticks(self) -> int:
         """The default run length: ``ticks``, else episodes × timeout, else 1000."""

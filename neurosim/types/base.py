@@ -7,13 +7,30 @@ loop (Nengo style): the closure touches arrays only.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 Step = Callable[[], None]
+
+
+def check_vectors(arrays: Iterable[tuple[str, np.ndarray]], what: str, unit: str) -> int:
+    """Check that the named arrays are 1-D float64 of one length; return that length (0 if none).
+
+    Run once at bind time: the step closures write with ``out=``, and a wrong dtype or shape
+    would silently cast or broadcast. Messages read "{what} 'NAME' has K {unit}, expected N".
+    """
+    n = None
+    for name, a in arrays:
+        if not isinstance(a, np.ndarray) or a.ndim != 1 or a.dtype != np.float64:
+            raise ValueError(f"{what} '{name}' must be a 1-D float64 array")
+        if n is None:
+            n = a.shape[0]
+        elif a.shape[0] != n:
+            raise ValueError(f"{what} '{name}' has {a.shape[0]} {unit}, expected {n}")
+    return 0 if n is None else n
 
 
 class Params(BaseModel):

@@ -24,7 +24,7 @@ import numpy as np
 from pydantic import BeforeValidator, Field
 
 from ..errors import SimulationError
-from .base import NeuronType, Step
+from .base import NeuronType, Step, check_vectors
 from .base import Params as BaseParams
 from .registry import NEURONS
 
@@ -61,21 +61,15 @@ def _bind(s: dict[str, np.ndarray], names: tuple[str, ...]) -> list[np.ndarray]:
     The step closures write with ``out=``; a wrong dtype or shape would silently cast or
     broadcast, so it is rejected here, once, instead.
     """
-    arrays = []
-    n = None
-    for name in names:
-        try:
-            a = s[name]
-        except KeyError:
-            raise ValueError(f"state '{name}' is missing from the state arrays") from None
-        if not isinstance(a, np.ndarray) or a.ndim != 1 or a.dtype != np.float64:
-            raise ValueError(f"state '{name}' must be a 1-D float64 array")
-        if n is None:
-            n = a.shape[0]
-        elif a.shape[0] != n:
-            raise ValueError(f"state '{name}' has {a.shape[0]} cells, expected {n}")
-        arrays.append(a)
-    return arrays
+    check_vectors(((name, _state(s, name)) for name in names), "state", "cells")
+    return [s[name] for name in names]
+
+
+def _state(s: dict[str, np.ndarray], name: str) -> np.ndarray:
+    try:
+        return s[name]
+    except KeyError:
+        raise ValueError(f"state '{name}' is missing from the state arrays") from None
 
 
 def _make_mask(
@@ -152,8 +146,17 @@ class _MembraneParams(BaseParams):
     vm_max: Real = Field(1.0, description="vmMax: upper clip bound (used only when clip is on)")
 
 
-_PROBABILITY = "probability: chance P that a cell's output is let through each tick"
 _THRESHOLD = "threshold: a cell is active when v >= threshold"
+
+
+class _FiringParams(_MembraneParams):
+    """The membrane plus IQR's probability mask and threshold (Linear threshold, I&F)."""
+
+    probability: Real = Field(
+        1.0, ge=0, le=1,
+        description="probability: chance P that a cell's output is let through each tick",
+    )
+    threshold: Real = Field(0.0, description=_THRESHOLD)
 
 
 # --------------------------------------------------------------------------------------------
@@ -180,11 +183,8 @@ class LinearThreshold(NeuronType):
     hold the gained inputs after the step.
     """
 
-    class Params(_MembraneParams):
+    class Params(_FiringParams):
         """Parameters of ``linear_threshold`` (IQR defaults)."""
-
-        probability: Real = Field(1.0, ge=0, le=1, description=_PROBABILITY)
-        threshold: Real = Field(0.0, description=_THRESHOLD)
 
     states: ClassVar[tuple[str, ...]] = ("vm", "act")
     feedback: ClassVar[tuple[str, ...]] = ("act", "vm")
@@ -257,11 +257,9 @@ class IntegrateFire(NeuronType):
     guard against dividing by zero), which is reproduced.
     """
 
-    class Params(_MembraneParams):
+    class Params(_FiringParams):
         """Parameters of ``integrate_fire`` (IQR defaults)."""
 
-        probability: Real = Field(1.0, ge=0, le=1, description=_PROBABILITY)
-        threshold: Real = Field(0.0, description=_THRESHOLD)
         spike_amplitude: Real = Field(
             1.0, description="spkAmpl: spike height (documented) / reset divisor (IQR code)"
         )

@@ -18,7 +18,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from .base import Params as BaseParams
-from .base import Step, SynapseType
+from .base import Step, SynapseType, check_vectors
 from .neurons import Real
 from .registry import SYNAPSES
 
@@ -26,19 +26,8 @@ __all__ = ["ApicalShunt", "FixedWeight", "Hebbian"]
 
 
 def _check_arrays(**arrays: np.ndarray) -> int:
-    """Check that all per-synapse arrays are 1-D float64 of one length; return that length.
-
-    Run once at bind time: ufuncs with ``out=`` would otherwise broadcast or cast silently.
-    """
-    n = None
-    for name, a in arrays.items():
-        if not isinstance(a, np.ndarray) or a.ndim != 1 or a.dtype != np.float64:
-            raise ValueError(f"synapse array '{name}' must be a 1-D float64 array")
-        if n is None:
-            n = a.shape[0]
-        elif a.shape[0] != n:
-            raise ValueError(f"synapse array '{name}' has {a.shape[0]} entries, expected {n}")
-    return 0 if n is None else n
+    """Check that all per-synapse arrays are 1-D float64 of one length; return that length."""
+    return check_vectors(arrays.items(), "synapse array", "entries")
 
 
 def _feedback(y: dict[str, np.ndarray], name: str) -> np.ndarray:
@@ -153,7 +142,7 @@ class Hebbian(SynapseType):
 
         @model_validator(mode="after")
         def _bounds_consistent(self) -> Hebbian.Params:
-            # SynapseType has no check() hook, so the cross-field rule lives in the model.
+            # the cross-field rule on the bounds, checked when the parameters are validated
             lo, hi = self.w_min, self.w_max
             if lo is not None and hi is not None and lo > hi:
                 raise ValueError(f"w_min ({lo}) > w_max ({hi})")
