@@ -659,3 +659,14 @@ def test_clip_keeps_vm_in_bounds(xs, lohi, prs, ge, T):
     for x in xs:
         tick(s, step, e=x, i=x[::-1])
         assert ((s["vm"] >= lo) & (s["vm"] <= hi)).all()
+
+
+def test_probability_zero_and_one_draw_no_random_numbers():
+    # the outcome is certain, so the group's stream is left untouched (and the group batches)
+    for p in (0.0, 1.0):
+        rng = np.random.default_rng(3)
+        before = rng.bit_generator.state
+        _, s, step = make(RandomSpike, 10, rng=rng, probability=p)
+        step()
+        assert rng.bit_generator.state == before
+        assert s["act"].tolist() == [p] * 10

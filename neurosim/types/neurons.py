@@ -78,10 +78,13 @@ def _make_mask(
     """Return ``mask(fire)`` that ANDs a fresh Bernoulli(P) draw into ``fire``, or None if P == 1.
 
     u is drawn as ``rng.random(N)`` (into a preallocated buffer, same stream) and
-    m = [u ≥ 1 − P], IQR's rule; P = 0 gives all zeros because u < 1.
+    m = [u ≥ 1 − P], IQR's rule. P = 0 gives all zeros (u < 1) without drawing: the outcome
+    is certain, and a group's stream is its own, so skipping the draw changes nothing else.
     """
     if probability == 1.0:
         return None
+    if probability == 0.0:
+        return lambda fire: fire.fill(False)
     u = np.empty(n)
     keep = np.empty(n, dtype=bool)
     cut = 1.0 - probability
