@@ -113,6 +113,7 @@ from .layouts import (
     Manipulation,
     apply_manipulations,
     build_layout,
+    inside,
     layout_names,
 )
 from .replay import load_track
@@ -309,12 +310,12 @@ class ArenaParams(Params):
                 raise ValueError(f"manipulations[{k}]: unknown landmark(s) {', '.join(unknown)}; "
                                  f"known: {', '.join(sorted(names))}")
             for n, (x, y) in m.move.items():
-                if not (0.0 <= x <= w and 0.0 <= y <= h):
+                if not inside(x, y, w, h):
                     raise ValueError(f"manipulations[{k}]: move {n} to ({x}, {y}) is outside "
                                      f"the {w} x {h} m arena")
         if self.start.position is not None:
             x, y = self.start.position
-            if not (0.0 <= x <= w and 0.0 <= y <= h):
+            if not inside(x, y, w, h):
                 raise ValueError(f"start.position ({x}, {y}) is outside the arena")
         return self
 
@@ -407,7 +408,6 @@ class Arena(Module):
         self._noise_i = 0
 
         self.pose = np.zeros(3)
-        self._episode = -1
         self._tick_in_episode = 0
         self._goal = False
         self._track_ended = False
@@ -435,7 +435,6 @@ class Arena(Module):
         lm, lay = self.landmarks, self.layout
         self.world = World(lay, lm.positions, lm.present, self.params.robot, self.params.physics)
         present = np.flatnonzero(lm.present)
-        self._present = present
         self._centres = lm.positions[present].copy()
         self._radii = lay.radii[present].copy()
         self._hue_turns = lay.hues[present] / S.TWO_PI
@@ -446,8 +445,7 @@ class Arena(Module):
             x, y, th = (float(v) for v in self.track[0])
         else:
             st = self.params.start
-            x, y = st.position if st.position is not None else (float(lay.nest[0]),
-                                                                float(lay.nest[1]))
+            x, y = st.position if st.position is not None else self._nest
             if st.heading_deg is not None:
                 th = math.radians(st.heading_deg)
             elif draw_heading:
@@ -480,7 +478,6 @@ class Arena(Module):
 
     def on_episode_start(self, index: int) -> None:
         """Apply the episode's manipulations, rebuild the world, put the robot at the start."""
-        self._episode = index
         events = apply_manipulations(self.params.manipulations, index, self.layout,
                                      self.landmarks, self._stream(_MANIPULATION, index))
         for e in events:

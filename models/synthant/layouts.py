@@ -122,15 +122,15 @@ class ExplicitLayout(_ArenaBase):
         # everything must stand inside the walls: the camera treats walls as the background
         for lm in self.landmarks:
             x, y = lm.position
-            if not (r <= x <= w - r and r <= y <= h - r):
+            if not inside(x, y, w, h, r):
                 raise ValueError(f"landmark {lm.name} at ({x}, {y}) is not inside the arena")
         for k, poly in enumerate(self.obstacles):
             if len(poly) < 3 or not is_convex(np.asarray(poly, dtype=float)):
                 raise ValueError(f"obstacle {k} must be a convex polygon with >= 3 vertices")
-            if any(not (0.0 <= x <= w and 0.0 <= y <= h) for x, y in poly):
+            if any(not inside(x, y, w, h) for x, y in poly):
                 raise ValueError(f"obstacle {k} reaches outside the arena")
         for what, (x, y) in (("nest", self.nest), ("feeder", self.feeder)):
-            if not (0.0 <= x <= w and 0.0 <= y <= h):
+            if not inside(x, y, w, h):
                 raise ValueError(f"the {what} ({x}, {y}) is outside the arena")
         return self
 
@@ -447,7 +447,20 @@ def explicit_layout(p: ExplicitLayout) -> Layout:
     )
 
 
-def _place(rng, sample, ok, max_tries: int, what: str) -> np.ndarray:
+def _spaced(q, placed, p, lo: float, nest, feeder) -> bool:
+    """Check the placement rule arenas A and C share.
+
+    ``q`` lies at least ``lo`` inside the walls, ``p.min_goal_distance`` from nest and feeder
+    and ``p.min_separation`` from every point of ``placed`` (centre distances).
+    """
+    if not inside(q[0], q[1], p.width, p.height, lo):
+        return False
+    if min(_dist(q, nest), _dist(q, feeder)) < p.min_goal_distance:
+        return False
+    return all(_dist(q, o) >= p.min_separation for o in placed)
+
+
+def _place(sample, ok, max_tries: int, what: str) -> np.ndarray:
     for _ in range(max_tries):
         q = sample()
         if ok(q):
@@ -455,7 +468,7 @@ def _place(rng, sample, ok, max_tries: int, what: str) -> np.ndarray:
     raise RuntimeError(f"could not place {what} in {max_tries} tries; relax the constraints")
 
 
-def _place_all(rng, names, sample, ok, fixed, max_tries: int) -> list[np.ndarray]:
+def _place_all(names, sample, ok, fixed, max_tries: int) -> list[np.ndarray]:
     """Place one point per name by rejection sampling, ``ok(q, placed)`` deciding.
 
     Sequential placement can paint itself into a corner (the first points taking the room the
@@ -493,13 +506,9 @@ def arena_a(p: ArenaALayout, rng: np.random.Generator) -> Layout:
         return nest + rng.uniform(0.0, p.feeder_distance) * u + rng.uniform(-p.band, p.band) * n_hat
 
     def ok(q, placed):
-        if not (lo <= q[0] <= p.width - lo and lo <= q[1] <= p.height - lo):
-            return False
-        if min(_dist(q, nest), _dist(q, feeder)) < p.min_goal_distance:
-            return False
-        return all(_dist(q, o) >= p.min_separation for o in placed)
+        return _spaced(q, placed, p, lo, nest, feeder)
 
-    placed = _place_all(rng, p.names, sample, ok, [], p.max_tries)
+    placed = _place_all(p.names, sample, ok, [], p.max_tries)
     n = len(p.names)
     return Layout(
         width=p.width, height=p.height, nest=nest, nest_radius=p.nest_radius,
@@ -561,18 +570,14 @@ def arena_c(p: ArenaCLayout, rng: np.random.Generator) -> Layout:
             return line_point(x) + rng.uniform(-p.band, p.band) * n_hat
 
         def ok(q, placed):
-            if not (lo <= q[0] <= p.width - lo and lo <= q[1] <= p.height - lo):
-                return False
             off = abs(float((q - nest) @ n_hat))
             if off < p.line_clearance or off > p.band:
                 return False
-            if min(_dist(q, nest), _dist(q, feeder)) < p.min_goal_distance:
-                return False
             if any(point_polygon_distance(q, o) - R < p.obstacle_clearance for o in obstacles):
                 return False
-            return all(_dist(q, o) >= p.min_separation for o in placed)
+            return _spaced(q, placed, p, lo, nest, feeder)
 
-        group = _place_all(rng, g.names, sample, ok, placed, p.max_tries)
+        group = _place_all(g.names, sample, ok, placed, p.max_tries)
         placed += group
         positions.update(zip(g.names, group, strict=True))
     names = layout_names(p)
@@ -590,6 +595,11 @@ def arena_c(p: ArenaCLayout, rng: np.random.Generator) -> Layout:
 
 def _dist(p, q) -> float:
     return math.hypot(p[0] - q[0], p[1] - q[1])
+
+
+def inside(x: float, y: float, width: float, height: float, margin: float = 0.0) -> bool:
+    """Whether ``(x, y)`` lies in ``[margin, width - margin] x [margin, height - margin]``."""
+    return margin <= x <= width - margin and margin <= y <= height - margin
 
 
 def is_convex(poly: np.ndarray) -> bool:
@@ -613,12 +623,12 @@ def point_segment_distance(p, a, b) -> float:
 def point_in_polygon(p, poly) -> bool:
     """Even-odd test: whether ``p`` lies inside the polygon."""
     x, y = float(p[0]), float(p[1])
-    inside = False
+    odd = False
     v = np.asarray(poly, dtype=float)
     for (x1, y1), (x2, y2) in zip(v, np.roll(v, -1, axis=0), strict=True):
         if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
-            inside = not inside
-    return inside
+            odd = not odd
+    return odd
 
 
 def point_polygon_distance(p, poly) -> float:
@@ -710,41 +720,33 @@ def apply_manipulations(
     index = {n: j for j, n in enumerate(layout.names)}
     events: list[dict] = []
 
-    def record(name, action, j, before_present, before):
+    def change(name, action, present, position=None):
+        # set landmark ``name`` (to ``position``, if given) and record the event
+        j = index[name]
+        was, before = bool(state.present[j]), state.positions[j].copy()
+        if position is not None:
+            state.positions[j] = position
+        state.present[j] = present
         events.append({
             "landmark": name, "action": action,
-            "previous": _pos(before) if before_present else None,
-            "position": _pos(state.positions[j]) if state.present[j] else None,
+            "previous": _pos(before) if was else None,
+            "position": _pos(state.positions[j]) if present else None,
         })
 
     for m in manipulations:
         if not m.applies(episode):
             continue
         for name in m.restore:
-            j = index[name]
-            was, before = bool(state.present[j]), state.positions[j].copy()
-            state.positions[j] = layout.positions[j]
-            state.present[j] = True
-            record(name, "restore", j, was, before)
+            change(name, "restore", True, layout.positions[index[name]])
         for name, xy in m.move.items():
-            j = index[name]
-            was, before = bool(state.present[j]), state.positions[j].copy()
-            state.positions[j] = xy
-            state.present[j] = True
-            record(name, "move", j, was, before)
+            change(name, "move", True, xy)
         for name in m.remove:
-            j = index[name]
-            was, before = bool(state.present[j]), state.positions[j].copy()
-            state.present[j] = False
-            record(name, "remove", j, was, before)
+            change(name, "remove", False)
         for name in m.displace:
             j = index[name]
-            if not state.present[j]:
-                continue
-            before = state.positions[j].copy()
-            state.positions[j] = displace_one(layout, state, j, m.min_shift, m.clearance, rng,
-                                              m.max_tries)
-            record(name, "displace", j, True, before)
+            if state.present[j]:  # removed landmarks stay removed
+                change(name, "displace", True, displace_one(
+                    layout, state, j, m.min_shift, m.clearance, rng, m.max_tries))
     return events
 
 
@@ -768,4 +770,4 @@ def displace_one(layout: Layout, state: LandmarkState, j: int, min_shift: float,
     def ok(q):
         return _dist(q, old) >= min_shift and clearance_gap(layout, q, r, op, orad) >= clearance
 
-    return _place(rng, sample, ok, max_tries, f"landmark {layout.names[j]}")
+    return _place(sample, ok, max_tries, f"landmark {layout.names[j]}")

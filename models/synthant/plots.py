@@ -276,16 +276,21 @@ def _draw_arena(ax: Any, geom: ArenaGeometry, landmarks: np.ndarray | None,
         r = float(geom.landmark_radius[j])
         color = geom.landmark_color(j)
         removed = j >= len(pos) or not np.isfinite(pos[j]).all()
-        at = layout[j] if removed and j < len(layout) else (None if removed else pos[j])
-        if at is None or not np.isfinite(at).all():
+        if not removed:
+            at = pos[j]
+        elif j < len(layout):
+            at = layout[j]
+        else:
+            continue
+        if not np.isfinite(at).all():
             continue
         if removed:  # hollow, dashed, at its layout place
             ax.add_patch(Circle(at, r, fill=False, ec=color, ls="--", lw=1.0, zorder=4))
-            label, tcolor = name, "0.5" if not on_image else "0.75"
+            tcolor = "0.5" if not on_image else "0.75"
         else:
             ax.add_patch(Circle(at, r, fc=color, ec=ink, lw=0.6, zorder=4))
-            label, tcolor = name, ink
-        ax.annotate(label, at, xytext=(0, 7), textcoords="offset points", ha="center",
+            tcolor = ink
+        ax.annotate(name, at, xytext=(0, 7), textcoords="offset points", ha="center",
                     va="bottom", fontsize="x-small", color=tcolor, zorder=6)
     pad = 0.03 * max(w, h)
     ax.set_xlim(-pad, w + pad)
@@ -317,7 +322,7 @@ def _describe(chosen: list[int]) -> str:
 
 
 def _load(trace: Trace, args: argparse.Namespace):
-    """Return the module, geometry, chosen episode paths and the landmarks to draw."""
+    """Return the geometry, the chosen episodes' paths and the landmarks to draw."""
     module = arena_module(trace, getattr(args, "module", None))
     geom = ArenaGeometry.from_attrs(trace.dataset_attrs(f"modules/{module}"))
     if "pose" not in trace.modules[module]:
@@ -328,7 +333,7 @@ def _load(trace: Trace, args: argparse.Namespace):
         raise ConfigError("the trace has no recorded poses")
     chosen = select_episodes(getattr(args, "episodes", None), list(paths))
     landmarks = _episode_landmarks(trace, module, episodes, chosen[-1])
-    return module, geom, {i: paths[i] for i in chosen}, landmarks
+    return geom, {i: paths[i] for i in chosen}, landmarks
 
 
 def _suptitle(fig: Any, trace: Trace, args: argparse.Namespace, what: str) -> None:
@@ -381,7 +386,7 @@ def trajectory(trace: Trace, args: argparse.Namespace) -> Any:
     from matplotlib.lines import Line2D
     from matplotlib.ticker import MaxNLocator
 
-    _, geom, paths, landmarks = _load(trace, args)
+    geom, paths, landmarks = _load(trace, args)
     chosen = list(paths)
     by_time = getattr(args, "color", "episode") == "time"
     legend = not by_time and len(chosen) <= MAX_LEGEND
@@ -462,7 +467,7 @@ def density(trace: Trace, args: argparse.Namespace) -> Any:
         raise ConfigError(f"--sigma must be >= 0 (metres), not {sigma}", key="--sigma")
     if bins < 1:
         raise ConfigError(f"--bins must be at least 1, not {bins}", key="--bins")
-    _, geom, paths, landmarks = _load(trace, args)
+    geom, paths, landmarks = _load(trace, args)
     xy = np.concatenate([p[:, :2] for p in paths.values()])
     try:
         dens, xe, ye = density_grid(xy, geom.size, bins=bins, sigma=sigma)

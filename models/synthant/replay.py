@@ -56,8 +56,7 @@ class Track:
             ``(3,)`` for a scalar time or ``(n, 3)`` for an array of times.
         """
         tt = np.asarray(time, dtype=float)
-        out = np.stack([np.interp(tt, self.t, v) for v in (self.x, self.y, self.heading)], -1)
-        return out
+        return np.stack([np.interp(tt, self.t, v) for v in (self.x, self.y, self.heading)], -1)
 
     def resample(self, dt: float) -> np.ndarray:
         """Poses at ``t0 + k dt`` for ``k = 0 .. floor(duration / dt)``, shape ``(K, 3)``."""

@@ -85,6 +85,17 @@ def world_directions(local_dirs: np.ndarray, heading: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]]) @ local_dirs
 
 
+def _chord_terms(x, y, dirs, centres, radii):
+    """Return ``s = (c - p).u`` ``(M, N)``, ``k = |c - p|^2 - R^2`` ``(M,)`` and the hits.
+
+    A ray hits a circle iff ``s >= sqrt(max(k, 0))`` (see :func:`ray_circle_depth`).
+    """
+    rel = centres - (x, y)
+    s = rel @ dirs
+    k = (rel * rel).sum(axis=1) - radii * radii
+    return s, k, s >= np.sqrt(np.maximum(k, 0.0))[:, None]
+
+
 def ray_circle_depth(
     x: float, y: float, dirs: np.ndarray, centres: np.ndarray, radii: np.ndarray
 ) -> np.ndarray:
@@ -112,10 +123,7 @@ def ray_circle_depth(
     numpy.ndarray
         ``(M, N)`` distances, ``inf`` where there is no hit.
     """
-    rel = centres - (x, y)
-    s = rel @ dirs
-    k = (rel * rel).sum(axis=1) - radii * radii
-    covered = s >= np.sqrt(np.maximum(k, 0.0))[:, None]
+    s, k, covered = _chord_terms(x, y, dirs, centres, radii)
     disc = s * s
     disc -= k[:, None]
     np.maximum(disc, 0.0, out=disc)
@@ -140,10 +148,8 @@ def ray_circle_key(
     numpy.ndarray
         ``(M, N)`` keys, ``inf`` where there is no hit.
     """
-    rel = centres - (x, y)
-    s = rel @ dirs
-    k = (rel * rel).sum(axis=1) - radii * radii
-    return np.where(s >= np.sqrt(np.maximum(k, 0.0))[:, None], s, np.inf)
+    s, _, covered = _chord_terms(x, y, dirs, centres, radii)
+    return np.where(covered, s, np.inf)
 
 
 class Segments:

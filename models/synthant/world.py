@@ -109,12 +109,14 @@ class World:
         static = space.static_body
         mu = physics.friction
 
-        def add_static(shape, category):
+        def surface(shape, category):
             shape.friction = mu
             shape.elasticity = 0.0
             shape.filter = pymunk.ShapeFilter(categories=category)
-            space.add(shape)
             return shape
+
+        def add_static(shape, category):
+            space.add(surface(shape, category))
 
         w, h, t = layout.width, layout.height, physics.wall_thickness / 2.0
         corners = [(-t, -t), (w + t, -t), (w + t, h + t), (-t, h + t)]
@@ -134,10 +136,7 @@ class World:
             space.add(zone)
 
         body = pymunk.Body(robot.mass, pymunk.moment_for_circle(robot.mass, 0.0, robot.radius))
-        shape = pymunk.Circle(body, robot.radius)
-        shape.friction = mu
-        shape.elasticity = 0.0
-        shape.filter = pymunk.ShapeFilter(categories=CAT_ROBOT)
+        shape = surface(pymunk.Circle(body, robot.radius), CAT_ROBOT)
         control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         space.add(body, shape, control)
         pivot = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
