@@ -69,9 +69,10 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser("inspect", help="what is in a trace: groups, shapes, ticks, episodes")
     p.add_argument("trace", help="HDF5 trace file")
 
-    from . import iqr, plot
+    from . import iqr, plot, sweep
 
     plot.add_parser(sub)
+    sweep.add_parser(sub)
     iqr.add_parser(sub)
     return ap
 
@@ -200,6 +201,13 @@ def cmd_plot(args) -> int:
     return plot.cmd_plot(args)
 
 
+def cmd_sweep(args) -> int:
+    """Run seeds x parameter values on dask.distributed (``neurosim sweep``)."""
+    from . import sweep
+
+    return sweep.cmd_sweep(args)
+
+
 def cmd_import_iqr(args) -> int:
     """Import an IQR system file (``neurosim import-iqr``)."""
     from . import iqr
@@ -209,4 +217,4 @@ def cmd_import_iqr(args) -> int:
 
 COMMANDS = {"run": cmd_run, "validate": cmd_validate, "schedule": cmd_schedule,
             "inspect": cmd_inspect,
-            "plot": cmd_plot, "import-iqr": cmd_import_iqr}
+            "plot": cmd_plot, "sweep": cmd_sweep, "import-iqr": cmd_import_iqr}

@@ -1,0 +1,158 @@
+"""`neurosim sweep`: the grid, traces equal to direct runs, resume, errors, --scheduler."""
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from neurosim.cli import main
+from neurosim.errors import ConfigError
+from neurosim.sweep import parse_grid, parse_seeds, plan, split_values, sweep
+
+pytest.importorskip("distributed")
+
+FIXED = "ticks=20"
+SWEPT = "stimuli.0.values=1,0.5"  # the pulse height on the delay line's source
+
+
+@pytest.fixture
+def system(root):
+    return root / "systems" / "examples" / "delay_line.yaml"
+
+
+def datasets(path):
+    """Every dataset of a trace as bytes (plus dtype and shape), and the root attrs."""
+    out = {}
+    with h5py.File(path, "r") as f:
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                arr = obj[()]
+                out[name] = (arr.dtype.str, arr.shape, np.asarray(arr).tobytes())
+        f.visititems(visit)
+        attrs = {k: f.attrs[k] for k in f.attrs if k != "created"}
+    return out, attrs
+
+
+def test_seeds_values_and_names():
+    assert parse_seeds("3:6") == [3, 4, 5]
+    assert parse_seeds("7") == [7]
+    assert parse_seeds("1,4,10:12") == [1, 4, 10, 11]
+    for bad in ("5:5", "a", "-1", "1:"):
+        with pytest.raises(ConfigError):
+            parse_seeds(bad)
+    assert split_values("[1,2],[3]") == ["[1,2]", "[3]"]
+    assert split_values("[1,2]") == ["[1,2]"]
+    assert split_values('"a,b",{x: 1, y: 2}') == ['"a,b"', "{x: 1, y: 2}"]
+    assert parse_grid(["ticks=20", "a.b=1, 2"]) == {"ticks": ["20"], "a.b": ["1", "2"]}
+    for bad in (["seed=1,2"], ["a=1", "a=2"], ["a=1,1"], ["a=1,,2"], ["novalue"]):
+        with pytest.raises(ConfigError):
+            parse_grid(bad)
+    runs = plan([7, 8], {"ticks": ["20"], "episodes.count": ["2", "3"], "w": ["[1, 2]"]})
+    assert [r["name"] for r in runs[:2]] == ["seed0007__episodes.count=2",
+                                             "seed0007__episodes.count=3"]
+    assert runs[0]["overrides"] == ["ticks=20", "episodes.count=2", "w=[1, 2]"]
+    assert len(runs) == 4 and len({r["name"] for r in runs}) == 4
+    odd = plan([0], {"name": ["a b", "a/b"]})  # both sanitise to a_b: made unique
+    assert len({r["name"] for r in odd}) == 2 and all("/" not in r["name"] for r in odd)
+
+
+def test_sweep_writes_traces_equal_to_direct_runs(system, tmp_path):
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(system), "--seeds", "0:3", "--set", FIXED, "--set", SWEPT,
+                 "--workers", "2", "--quiet", "-o", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["system"]["name"] == "delay_line"
+    assert summary["seeds"] == [0, 1, 2]
+    assert summary["grid"] == {"ticks": [20], "stimuli.0.values": [1, 0.5]}
+    assert summary["swept"] == ["stimuli.0.values"]
+    assert (summary["runs_total"], summary["complete"], summary["failed"]) == (6, 6, 0)
+    assert sorted(p.name for p in out.glob("*.h5")) == sorted(r["trace"] for r in summary["runs"])
+    assert len(list(out.glob("*.h5"))) == 6 and not list(out.glob("*.part"))
+    run = next(r for r in summary["runs"] if r["name"] == "seed0002__stimuli.0.values=0.5")
+    assert run["seed"] == 2 and run["overrides"] == {"ticks": 20, "stimuli.0.values": 0.5}
+    assert run["status"] == "complete" and run["error"] is None and run["ticks_run"] == 20
+    assert run["episodes"] == {"count": 1, "outcomes": {"stopped": 1}}
+    assert run["wall_time"] > 0 and run["started"] <= run["finished"]
+    for seed, value in [(0, "1"), (2, "0.5")]:
+        direct = tmp_path / f"direct{seed}.h5"
+        assert main(["run", str(system), "-o", str(direct), "--seed", str(seed), "--quiet",
+                     "--set", FIXED, "--set", f"stimuli.0.values={value}"]) == 0
+        swept = out / f"seed{seed:04d}__stimuli.0.values={value}.h5"
+        (d_data, d_attrs), (s_data, s_attrs) = datasets(direct), datasets(swept)
+        assert d_data == s_data and d_attrs == s_attrs
+    with h5py.File(out / "seed0000__stimuli.0.values=1.h5") as f:  # the pulse height differs
+        act1 = f["groups/source/act"][2]
+    with h5py.File(out / "seed0000__stimuli.0.values=0.5.h5") as f:
+        assert np.allclose(f["groups/source/act"][2], act1 / 2)
+
+
+def test_resume_recomputes_only_unfinished_runs(system, tmp_path):
+    out = tmp_path / "sweep"
+    grid = {"ticks": 20, "stimuli.0.values": [1, 0.5]}
+    first = sweep(system, "0:3", grid, out, workers=2)
+    assert first["submitted"] == 6 and first["complete"] == 6
+    (out / "seed0001__stimuli.0.values=1.h5").unlink()
+    with h5py.File(out / "seed0002__stimuli.0.values=0.5.h5", "r+") as f:
+        f.attrs["status"] = "failed"  # as a run that did not finish
+    (out / "seed0000__stimuli.0.values=1.h5.part").write_bytes(b"killed")  # a killed run's file
+    second = sweep(system, "0:3", grid, out, workers=2)
+    assert second["submitted"] == 2 and second["reused"] == 4 and second["complete"] == 6
+    redone = {r["name"] for r in second["runs"] if not r["reused"]}
+    assert redone == {"seed0001__stimuli.0.values=1", "seed0002__stimuli.0.values=0.5"}
+    before = {r["name"]: r["finished"] for r in first["runs"]}
+    for r in second["runs"]:  # kept runs keep their timestamps; redone ones are newer
+        assert (r["finished"] == before[r["name"]]) == r["reused"]
+    saved = json.loads((out / "summary.json").read_text())
+    assert saved["submitted"] == 2 and [r["name"] for r in saved["runs"]] == list(before)
+    # a different fixed override is a different system: nothing is reused
+    third = sweep(system, "0:1", {"ticks": 21, "stimuli.0.values": [1, 0.5]}, out, workers=1)
+    assert third["submitted"] == 2 and all(r["ticks_run"] == 21 for r in third["runs"])
+
+
+def test_config_errors_exit_2_before_any_run(system, tmp_path, capsys):
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(system), "--seeds", "0:2", "--set", "tickz=20,30",
+                 "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "unknown key 'tickz'" in err and "did you mean 'ticks'" in err
+    assert not out.exists()
+    # only the second value is invalid: still nothing runs
+    assert main(["sweep", str(system), "--seeds", "0:2", "--set", FIXED, "--set",
+                 "processes.line.groups.readout.neuron.probability=0.5,2", "-o", str(out)]) == 2
+    assert "probability" in capsys.readouterr().err and not out.exists()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(system.read_text().replace("ticks: 40", "ticks: forty"))
+    assert main(["sweep", str(bad), "--seeds", "0:2", "-o", str(out)]) == 2
+    assert f"{bad}:10:8: error: ticks" in capsys.readouterr().err and not out.exists()
+    assert main(["sweep", str(system), "--seeds", "3:1", "-o", str(out)]) == 2
+    assert "empty seed range" in capsys.readouterr().err
+
+
+def test_failed_run_is_reported_and_exits_1(system, tmp_path, capsys):
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(system), "--seeds", "0:2", "--set", FIXED,
+                 "--set", "stimuli.0.values=1,.nan", "--workers", "2", "-o", str(out)]) == 1
+    cap = capsys.readouterr()
+    assert "run failed: seed0000__stimuli.0.values=.nan: non-finite value (nan)" in cap.err
+    assert "4 run(s)" in cap.out and "2 complete, 2 failed" in cap.out
+    summary = json.loads((out / "summary.json").read_text())
+    failed = [r for r in summary["runs"] if r["status"] == "failed"]
+    assert [r["seed"] for r in failed] == [0, 1]
+    assert all("group 'source', state 'act'" in r["error"] for r in failed)
+    assert all(r["ticks_run"] == 2 for r in failed)  # the failed trace keeps its rows
+    with h5py.File(out / failed[0]["trace"]) as f:
+        assert f.attrs["status"] == "failed"
+
+
+def test_existing_scheduler(system, tmp_path):
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster:
+        summary = sweep(system, [4, 5], [FIXED, SWEPT], tmp_path / "out",
+                        scheduler=cluster.scheduler_address)
+    assert summary["scheduler"] == cluster.scheduler_address and summary["workers"] is None
+    assert summary["complete"] == 4 and summary["failed"] == 0
+    assert {r["name"] for r in summary["runs"]} == {
+        f"seed{s:04d}__stimuli.0.values={v}" for s in (4, 5) for v in ("1", "0.5")}
