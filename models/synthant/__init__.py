@@ -14,6 +14,7 @@ def register() -> None:
     """
     from . import (
         arena,  # noqa: F401  (registers "synthant.arena")
+        contextual,  # noqa: F401  (registers "synthant.contextual")
         neurons,  # noqa: F401  (registers "synthant.accumulator", "synthant.product")
         plots,  # noqa: F401
     )

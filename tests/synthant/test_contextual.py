@@ -1,0 +1,365 @@
+"""The ``synthant.contextual`` module: encounters, memory target, search, trace, checkpoints."""
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+from synthant.contextual import Contextual, ContextualParams, decode_heading, vector_code
+from synthant.memory import MemoryParams, decode_hda
+
+import neurosim
+from neurosim.build import build
+from neurosim.errors import BuildError
+from neurosim.modules import ModuleContext
+from neurosim.simulator import Simulator
+
+DT = 1 / 30
+N = 8
+NC, NS = 24, 36
+D = 3.0 * math.sqrt(2.0)
+R = 0.04
+LM = 3  # identity channel of the test landmark
+
+
+def size_for(rho):
+    """Pixel count (2 deg each) that codes range rho."""
+    return math.degrees(math.asin(R / rho))
+
+
+def hda_for(v, path=2.0):
+    """Accumulators that decode to v (any common offset)."""
+    return path + vector_code(v, N)
+
+
+def compass_for(theta):
+    return (1.0 + np.cos(theta - 2 * np.pi * np.arange(N) / N)) / 2.0
+
+
+def bearing_for(beta_deg):
+    """Sector profile with centroid beta (two neighbouring sectors split linearly)."""
+    b = np.zeros(NS)
+    x = (beta_deg + 180.0) / 10.0 - 0.5
+    s = math.floor(x)
+    f = x - s
+    b[s % NS] += 10 * (1 - f)
+    b[(s + 1) % NS] += 10 * f
+    return b
+
+
+class Driver:
+    """Steps the module with hand-made inputs, one tick per call."""
+
+    def __init__(self, seed=0, **params):
+        self.ctx = ModuleContext(name="contextual", dt=DT, rng=np.random.default_rng(seed))
+        self.mod = Contextual(ContextualParams(**params), self.ctx)
+        self.out = {k: np.zeros(p.size) for k, p in self.mod.outputs.items()}
+        self.mod.init(self.out)
+        self.episode = -1
+
+    def start(self):
+        self.episode += 1
+        self.ctx.episode = self.episode
+        self.mod.on_episode_start(self.episode)
+
+    def end(self, outcome="goal"):
+        return self.mod.on_episode_end(self.episode, outcome)
+
+    def step(self, pos=(0.0, 0.0), heading=0.0, ident=None, rho=None, beta_deg=None,
+             feeder=False, odour=False, local=(0.0, 0.0)):
+        enc = np.zeros(NC)
+        size = np.zeros(NC)
+        bearing = np.zeros(NS)
+        if ident is not None:
+            enc[ident] = 1.0
+            if rho is not None:
+                size[ident] = size_for(rho)
+            if beta_deg is not None:
+                bearing = bearing_for(beta_deg)
+        inputs = {"encounter_id": enc, "landmark_size": size, "bearing": bearing,
+                  "hda_local": hda_for(local, 1.0), "hda_global": hda_for(pos),
+                  "compass": compass_for(heading), "contact": np.array([0.0, float(feeder)]),
+                  "odour_on": np.array([float(odour)])}
+        self.mod.step(inputs, self.out)
+        self.ctx.tick += 1
+        return self.out
+
+    def events(self, kind):
+        return [p for (_, _, k, p) in self.ctx.events if k == kind]
+
+    def pass_landmark(self, pos, heading, rho, beta_deg, ticks=5, ident=LM, **kw):
+        for _ in range(ticks):
+            self.step(pos, heading, ident, rho, beta_deg, **kw)
+        self.step(pos, heading)  # encounter off
+
+    def first_run(self):
+        """Nest -> landmark at (1, 0.3), perceived from (1, 0) heading north -> feeder (2, 1)."""
+        self.start()
+        self.step((0.0, 0.0))
+        self.pass_landmark((1.0, 0.0), math.pi / 2, 0.3, 0.0)
+        self.step((2.0, 1.0), feeder=True)
+        return self.end()
+
+
+def dec(code):
+    return decode_hda(code)
+
+
+def test_helpers_decode():
+    np.testing.assert_allclose(dec(hda_for((0.7, -0.2))), [0.7, -0.2], atol=1e-12)
+    assert decode_heading(compass_for(2.5)) == pytest.approx(2.5)
+
+
+def test_p_obs_is_the_geometry():
+    d = Driver()
+    d.start()
+    pos, heading, rho, beta = np.array([1.0, 0.5]), math.radians(30.0), 0.29, 90.0
+    d.step(pos, heading, LM, rho, beta)
+    (ev,) = d.events("encounter")
+    ang = heading + math.radians(beta)
+    expected = pos + rho * np.array([math.cos(ang), math.sin(ang)])
+    assert [ev["x"], ev["y"]] == pytest.approx(expected.tolist(), abs=1e-9)
+    assert ev["id"] == LM and ev["new"] and ev["stored"] and ev["geometry"] == "full"
+    np.testing.assert_allclose(d.mod.memory.stm[-1].P, expected, atol=1e-9)
+    np.testing.assert_allclose(d.mod.memory.stm[-1].G, pos, atol=1e-9)
+
+
+def test_one_encounter_per_rising_edge():
+    d = Driver()
+    d.start()
+    for _ in range(20):
+        d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0)
+    assert len(d.events("encounter")) == 1
+    d.step((1.0, 0.0))
+    for _ in range(3):
+        d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0)
+    assert len(d.events("encounter")) == 2
+
+
+def test_encounter_waits_for_its_bearing_with_edge_snapshots():
+    d = Driver()
+    d.start()
+    d.step((1.0, 0.0), 0.0, LM, local=(0.4, 0.1))  # edge: no bearing nor size yet
+    d.step((1.05, 0.0), 0.0, LM, local=(0.0, 0.0))  # the network reset hda_local
+    assert d.events("encounter") == []
+    d.step((1.1, 0.0), 0.0, LM, 0.3, 0.0, local=(0.0, 0.0))
+    (ev,) = d.events("encounter")
+    assert ev["geometry"] == "full"
+    assert [ev["x"], ev["y"]] == pytest.approx([1.4, 0.0])  # pose of the geometry tick
+    seg = d.mod.memory.stm[-1]
+    np.testing.assert_allclose(decode_hda(seg.B), [0.4, 0.1], atol=1e-12)
+    np.testing.assert_allclose(seg.G, [1.0, 0.0], atol=1e-12)
+
+
+def test_encounter_without_geometry_falls_back_after_the_wait():
+    d = Driver(geometry_wait=2)
+    d.start()
+    for _ in range(4):
+        d.step((1.0, 0.0), 0.0, LM)
+    (ev,) = d.events("encounter")
+    assert ev["geometry"] == "partial"
+    assert [ev["x"], ev["y"]] == pytest.approx([1.3, 0.0])  # rho = r_det straight ahead
+
+
+def test_memory_target_points_to_the_stored_goal():
+    d = Driver()
+    d.first_run()
+    assert len(d.mod.memory.ltm) == 1 and d.events("sequence")[0]["segments"] == 2
+    d.start()
+    out = d.step((0.0, 0.0))
+    assert out["memory_on"][0] == 0.0
+    assert out["vector_on"][0] == 1.0
+    np.testing.assert_allclose(dec(out["vector_target"]), [2.0, 1.0], atol=1e-9)
+    out = d.step((1.0, 0.0), math.pi / 2, LM, 0.3, 0.0)
+    assert out["memory_on"][0] == 1.0
+    np.testing.assert_allclose(dec(out["memory_target"]), [1.0, 1.0], atol=0.05)
+    out = d.step((1.5, 0.4))
+    np.testing.assert_allclose(dec(out["memory_target"]), [0.5, 0.6], atol=0.05)
+    np.testing.assert_allclose(dec(out["vector_target"]), [0.5, 0.6], atol=1e-9)
+    ans = out["answer"].reshape(36, 20)
+    assert ans.sum() == pytest.approx(1.0)
+    a, k = np.unravel_index(np.argmax(ans), ans.shape)
+    assert abs(a * 10.0 - math.degrees(math.atan2(0.7, 1.0))) <= 10.0
+    assert abs(d.mod.grid.psi[k] - math.hypot(1.0, 0.7)) <= d.mod.grid.psi[1]
+    assert d.mod.recordables()["mode"][0] == 2.0
+
+
+def test_moved_landmark_is_a_violation_and_starts_a_search():
+    lam = 8.0
+    d = Driver(memory=MemoryParams(**{"lambda": lam}))
+    d.first_run()
+    d.start()
+    d.step((0.0, 0.0))
+    out = d.step((1.0, 0.0), math.pi / 2, LM, 0.8, 0.0)  # perceived at (1, 0.8): 0.5 m off
+    (ev,) = [e for e in d.events("encounter") if d.episode == 1 and e["d"] is not None]
+    assert ev["d"] == pytest.approx(0.5 / D, abs=1e-9)
+    assert ev["r_after"] == pytest.approx(ev["r_before"] * math.exp(-lam * ev["d"]))
+    (vi,) = d.events("violation")
+    assert vi["cause"] == "displaced" and vi["id"] == LM
+    (st,) = [s for s in d.events("search") if s["phase"] == "start"]
+    assert st["cause"] == "missing" and st["con"] == pytest.approx(ev["r_after"])
+    assert out["search_on"][0] == 1.0
+    assert np.linalg.norm(dec(out["search_target"])) > 0.0
+    assert out["confidence"][0] == pytest.approx(ev["r_after"])
+    assert d.events("search_anchor")[0]["cause"] == "start"
+    assert d.mod.recordables()["mode"][0] == 3.0
+    out = d.step((1.0, 0.0), math.pi / 2, odour=True)  # odour pre-empts it
+    assert out["search_on"][0] == 0.0
+    assert d.events("search")[-1] == pytest.approx(
+        {"phase": "end", "ended": "odour", "con": ev["r_after"], "duration": DT})
+
+
+def test_search_seeded_above_eps_ends_at_once():
+    d = Driver()  # lambda = 2: r = 0.79 > eps after one 0.5 m displacement
+    d.first_run()
+    d.start()
+    d.step((1.0, 0.0), math.pi / 2, LM, 0.8, 0.0)
+    assert [s["phase"] for s in d.events("search")] == ["start", "end"]
+    assert d.events("search")[-1]["ended"] == "confident"
+    assert d.out["search_on"][0] == 0.0
+
+
+def test_violation_search_off_and_unmoved_landmark():
+    d = Driver(violation_search="off", memory=MemoryParams(**{"lambda": 8.0}))
+    d.first_run()
+    d.start()
+    d.step((1.0, 0.0), math.pi / 2, LM, 0.8, 0.0)
+    assert len(d.events("violation")) == 1 and d.events("search") == []
+    e = Driver()
+    e.first_run()
+    e.start()
+    e.step((1.0, 0.0), math.pi / 2, LM, 0.3, 0.0)
+    assert e.events("violation") == [] and e.events("search") == []
+    assert e.mod.memory.reliability(LM) == 1.0
+
+
+def test_missing_landmark_fires_once_and_not_under_odour():
+    for odour in (False, True):
+        d = Driver()
+        d.first_run()
+        d.start()
+        for x in np.linspace(0.5, 1.5, 41):  # passes (1, 0.3) at 0.1 m, never perceives it
+            d.step((x, 0.2), 0.0, odour=odour)
+        miss = d.events("missing")
+        if odour:
+            assert miss == [] and d.events("search") == []
+            continue
+        assert len(miss) == 1 and miss[0]["id"] == LM
+        assert [miss[0]["x"], miss[0]["y"]] == pytest.approx([1.0, 0.3])
+        assert miss[0]["r_after"] == pytest.approx(math.exp(-2.0))
+        (st,) = d.events("search")
+        assert st["cause"] == "missing" and st["theta"] == 20.0
+
+
+def test_reliability_per_episode_with_nan_for_unseen():
+    d = Driver()
+    assert d.mod.episode_recordables() == {"reliability": (NC,)}
+    row = d.first_run()["reliability"]
+    assert row.shape == (NC,)
+    assert row[LM] == 1.0 and np.isnan(np.delete(row, LM)).all()
+    d.start()
+    d.step((1.0, 0.0), math.pi / 2, LM, 0.8, 0.0)
+    row = d.end("timeout")["reliability"]
+    assert row[LM] == pytest.approx(math.exp(-2.0 * 0.5 / D))
+    attrs = d.mod.trace_attrs()
+    assert len(attrs["landmark_ids"]) == NC and attrs["landmark_ids"][1] == "hue_015"
+    assert len(attrs["answer_angles_deg"]) == 36 and len(attrs["answer_distances"]) == 20
+
+
+def _trajectory(d, ticks):
+    """Wander under the search's own targets; record every output."""
+    rows = []
+    pos = np.array([1.0, 0.0])
+    for _ in range(ticks):
+        t = dec(d.out["search_target"])
+        n = np.linalg.norm(t)
+        if n > 0:
+            pos = pos + 0.15 * DT * t / n
+        out = d.step(tuple(pos), math.atan2(t[1], t[0]) if n else 0.0)
+        rows.append(np.concatenate([out[k] for k in sorted(out)]))
+    return np.array(rows)
+
+
+def test_checkpoint_continues_bit_identically():
+    d = Driver(memory=MemoryParams(**{"lambda": 8.0}))
+    d.first_run()
+    d.start()
+    d.step((1.0, 0.0), math.pi / 2, LM, 0.8, 0.0)
+    assert d.mod.search.active
+    _trajectory(d, 50)
+    snap = pickle.dumps(d.mod.get_state())
+    # the outputs of the checkpoint tick live in the simulator's arrays (its checkpoint)
+    out_snap = {k: v.copy() for k, v in d.out.items()}
+    tick = d.ctx.tick
+    ref = _trajectory(d, 300)
+    e = Driver(seed=99, memory=MemoryParams(**{"lambda": 8.0}))
+    e.episode, e.ctx.episode, e.ctx.tick = 1, 1, tick
+    e.mod.set_state(pickle.loads(snap))
+    e.out = out_snap
+    got = _trajectory(e, 300)
+    assert d.mod.search.searches == 1
+    np.testing.assert_array_equal(got, ref)
+    assert_same(e.mod.get_state(), d.mod.get_state())
+
+
+def assert_same(a, b):
+    """Structural equality of plain snapshots (arrays compared exactly, NaN equal to NaN)."""
+    if isinstance(a, dict):
+        assert a.keys() == b.keys()
+        for k in a:
+            assert_same(a[k], b[k])
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b)
+        for x, y in zip(a, b, strict=True):
+            assert_same(x, y)
+    elif isinstance(a, (np.ndarray, float)):
+        np.testing.assert_array_equal(a, b)
+    else:
+        assert a == b
+
+
+SYSTEM = """
+neurosim: 1
+name: contextual_test
+dt: {dt!r}
+plugins: [synthant]
+processes:
+  test:
+    module:
+      type: synthant.contextual
+      params: {{memory: {{lambda: 2.0}}, search: {{eps: 0.6}}}}
+      inputs: {{encounter_id: encounter_id, landmark_size: landmark_size, bearing: bearing,
+               hda_local: hda_local, hda_global: hda_global, compass: compass,
+               contact: contact, odour_on: chemo_on}}
+      outputs: {{memory_target: memory_target, memory_on: memory_on,
+                vector_target: vector_target, vector_on: vector_on,
+                search_target: search_target, search_on: search_on,
+                confidence: confidence, answer: answer}}
+    groups:
+      encounter_id: {{shape: [1, 24]}}
+      landmark_size: {{shape: [1, 24]}}
+      bearing: {{shape: [{sectors}, 1]}}
+      hda_local: {{shape: [8, 1]}}
+      hda_global: {{shape: [8, 1]}}
+      compass: {{shape: [8, 1]}}
+      contact: {{shape: 2}}
+      chemo_on: {{shape: 1}}
+      memory_target: {{shape: [8, 1]}}
+      memory_on: {{shape: 1}}
+      vector_target: {{shape: [8, 1]}}
+      vector_on: {{shape: 1}}
+      search_target: {{shape: [8, 1]}}
+      search_on: {{shape: 1}}
+      confidence: {{shape: 1}}
+      answer: {{shape: [36, 20]}}
+"""
+
+
+def test_builds_in_a_yaml_system_with_checked_port_sizes():
+    sim = Simulator(build(neurosim.loads(SYSTEM.format(dt=DT, sectors=36))))
+    mod = sim.built.modules["test"].module
+    assert isinstance(mod, Contextual)
+    sim.run(5)
+    assert mod.recordables()["mode"][0] == 0.0
+    with pytest.raises(BuildError, match="bearing"):
+        build(neurosim.loads(SYSTEM.format(dt=DT, sectors=35)))
