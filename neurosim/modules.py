@@ -110,6 +110,10 @@ class Module:
         """Attributes written on ``/modules/<name>`` in the trace."""
         return {}
 
+    def dataset_attrs(self) -> dict[str, dict[str, Any]]:
+        """Attributes of single recorded datasets, by key (e.g. ``{"landmarks": {...}}``)."""
+        return {}
+
     def get_state(self) -> Any:
         """Complete picklable state for a checkpoint (by default the instance dict)."""
         return {k: v for k, v in self.__dict__.items() if k not in ("params", "ctx")}

@@ -38,10 +38,13 @@ def make_recorder(built: Built, path: str | Path) -> Recorder:
     wanted = rec.modules if rec.modules is not None else list(built.modules)
     for pname in wanted:
         bm = built.modules[pname]
+        extra = bm.module.dataset_attrs()
         for key, arr in bm.module.recordables().items():
-            series.append(Series(f"modules/{pname}/{key}", arr, dtype="float64"))
+            series.append(Series(f"modules/{pname}/{key}", arr, dtype="float64",
+                                 attrs=extra.get(key, {})))
         for key, shape in bm.module.episode_recordables().items():
-            episode_series.append(EpisodeSeries(f"modules/{pname}/{key}", tuple(shape)))
+            episode_series.append(EpisodeSeries(f"modules/{pname}/{key}", tuple(shape),
+                                                attrs=extra.get(key, {})))
         group_attrs[f"modules/{pname}"] = {"module_type": bm.module.type_name,
                                            **bm.module.trace_attrs()}
     for c in built.connections.values():  # static connectivity, for connection plots

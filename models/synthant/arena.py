@@ -517,6 +517,10 @@ class Arena(Module):
             "robot_radius": self.params.robot.radius,
         }
 
+    def dataset_attrs(self) -> dict[str, dict[str, Any]]:
+        """Name the rows of the per-episode ``landmarks`` dataset (normative attr)."""
+        return {"landmarks": {"landmark_ids": list(self.layout.names)}}
+
     def step(self, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
         """Drive one tick (or follow the replay track), sense, and check for the feeder."""
         if outputs is not self._last_outputs:

@@ -316,6 +316,10 @@ class Contextual(Module):
             "answer_distances": self.grid.psi.tolist(),
         }
 
+    def dataset_attrs(self) -> dict[str, dict[str, Any]]:
+        """Name the columns of the per-episode ``reliability`` dataset (normative attr)."""
+        return {"reliability": {"landmark_ids": list(self.labels)}}
+
     def step(self, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
         """Handle one tick: encounters, missing check, search, feeder contact; write outputs."""
         p = self.params

@@ -31,6 +31,7 @@ def test_trace_has_the_normative_arena_paths(ant_trace):
         assert ids == [f"L{i}" for i in range(1, 11)]
         lm = tr.module("arena", "landmarks")
         assert lm.shape == (len(tr.episodes), 10, 2)
+        assert list(tr.dataset_attrs("modules/arena/landmarks")["landmark_ids"]) == ids
         assert [e["index"] for e in tr.episodes] == list(range(len(tr.episodes)))
         for g in ("motor", "hda_global", "encounter", "identity"):
             assert tr.group(g).shape[0] == len(tr.ticks)
