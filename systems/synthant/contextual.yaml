@@ -1,0 +1,284 @@
+# Contextual layer of the SyntheticAnt (spec §1.5, §1.6, §3): the synthant.contextual module
+# (STM/LTM of landmark segments, reliability by expectation reinforcement, memory answer,
+# Lévy search; models/synthant/contextual.py) and three steering circuits that turn its
+# target vectors into motor turns, arbitrated by inhibition on top of reactive.yaml.
+#
+# The module writes three targets in the home_vec code of pi.yaml (h_j = D cos(phi_T - phi_j),
+# D the distance to the target, phi_T its direction in the PI frame), each with a 0/1 gate:
+#   memory_target / memory_on   MEMORY_GUIDED: the mode of the memory answer (eqs. 1-10)
+#   vector_target / vector_on   VECTOR_GUIDED: G_goal - position, the stored nest->feeder vector
+#   search_target / search_on   LEVY_SEARCH:   the current anchor of the modified Lévy walk
+# Each target is steered to exactly as homing is in pi.yaml / reactive.yaml:
+#   X_target --> X_steer_left  (product, gated by compass_(j-2)): sum = 2 D sin(phi_T - theta)
+#            --> X_steer_right (product, gated by compass_(j+2)): sum = 2 D sin(theta - phi_T)
+#   X_turn = [sum left, sum right] + 100 X_on - 100 (cruise bias), rectified --> motor l / r
+# so a target to the left turns left, one to the right turns right, and a target ahead
+# (sin = 0) drives straight on; a gate at 0 leaves the turn cells at <= 2 D - 100 < 0, silent.
+#
+# Mode arbitration (spec §1.6: AVOID > FEEDER_APPROACH > LEVY_SEARCH > MEMORY_GUIDED >
+# VECTOR_GUIDED > EXPLORE), subsumption as inhibition, as in reactive.yaml:
+#   avoid_on  --| search_turn, memory_turn, vector_turn
+#   chemo_on  --| search_turn, memory_turn, vector_turn     (odour approach, C >= C_det)
+#   search_on --| memory_turn, vector_turn
+#   memory_on --| vector_turn
+#   search_on, memory_on, vector_on --| explore_turn        (any guidance silences the walk)
+# (avoid_on and chemo_on already inhibit explore_turn in reactive.yaml.)
+# Weights: a turn cell holds at most 2 D <= 2 x 4.25 m (the arena's diagonal) = 8.5 once its
+# gate is open, so the arbitration weights are 10: a higher mode zeroes a lower one's turn
+# whatever its target. explore_turn is clipped to [0, 1], so 5 silences it (as in reactive).
+# Forward drive stays the reactive layer's (cruise -> motor forward, slowed by avoid_on).
+#
+# Timing: module outputs reach their groups one tick later; the products read target and
+# compass of the same tick, the turn cells one tick after that: 3 ticks (0.1 s) from a new
+# target to the wheels, the same latency as homing.
+processes:
+  contextual:
+    module:
+      type: synthant.contextual
+      params: {}                       # spec §10 defaults (memory, search), see the module
+      inputs:
+        encounter_id: encounter_id     # adaptive.yaml: identity of the current encounter
+        landmark_size: landmark_size   # range code of that landmark
+        bearing: bearing               # its egocentric sector profile
+        hda_local: hda_local           # pi.yaml: B, displacement since the last encounter
+        hda_global: hda_global         # pi.yaml: G, the PI position
+        compass: compass               # world.yaml: heading
+        contact: goal_contact          # [nest, feeder], the feeder cell anticipated (below)
+        odour_on: chemo_on             # reactive.yaml: FEEDER_APPROACH pre-empts the search
+      outputs:
+        memory_target: memory_target
+        memory_on: memory_on
+        vector_target: vector_target
+        vector_on: vector_on
+        search_target: search_target
+        search_on: search_on
+        confidence: confidence
+        answer: answer
+    groups:
+      # --- feeder contact, anticipated ------------------------------------------------------
+      # WORKAROUND. The arena ends the episode ("goal") on the very tick it senses feeder
+      # contact; its contact output reaches the contact group one tick later, i.e. after the
+      # episode boundary, so the module would never see the feeder edge and never store a run
+      # (no LTM, no vector / memory guidance). Until the module stores the run itself when an
+      # episode ends with "goal" (see the report), its feeder input fires a little earlier:
+      # when the mean odour reaches 0.85, i.e. within sqrt(-2 ln 0.85) sigma = 0.14 m of the
+      # feeder centre (contact is at 0.085 m): 2-4 ticks before the goal on the approach.
+      goal_contact:
+        shape: [2, 1]
+        doc: >-
+          [nest, feeder]: nest = contact_nest; feeder = [odour_L + odour_R + 2 contact_feeder
+          - 1.2 >= 0.5], i.e. mean odour >= 0.85 (or actual contact)
+        neuron: {type: integrate_fire, threshold: 0.5}
+        reset: episode
+      # --- module outputs ------------------------------------------------------------------
+      # target codes take negative values (D cos < 0 away from the target): threshold -1e9
+      # lets them through unchanged, as home_vec in pi.yaml
+      memory_target:
+        shape: [8, 1]
+        doc: "memory-guided target T relative to the position, D cos(phi_T - phi_j)"
+        neuron: {type: linear_threshold, threshold: -1.0e9}
+        reset: episode
+      memory_on:
+        shape: 1
+        doc: "1 while the memory has an answer in this run (a recall with a mode)"
+        neuron: {type: linear_threshold}
+        reset: episode
+      vector_target:
+        shape: [8, 1]
+        doc: "G_goal - position: the stored nest->feeder vector from here, D cos(phi - phi_j)"
+        neuron: {type: linear_threshold, threshold: -1.0e9}
+        reset: episode
+      vector_on:
+        shape: 1
+        doc: "1 once the LTM holds a sequence (from the run after the first feeder contact)"
+        neuron: {type: linear_threshold}
+        reset: episode
+      search_target:
+        shape: [8, 1]
+        doc: "the Lévy search's target vector (towards its current anchor / step end)"
+        neuron: {type: linear_threshold, threshold: -1.0e9}
+        reset: episode
+      search_on:
+        shape: 1
+        doc: "1 while the modified Lévy search is active"
+        neuron: {type: linear_threshold}
+        reset: episode
+      confidence:
+        shape: 1
+        doc: "the search's con while it runs, else the mean reliability r of the seen identities"
+        neuron: {type: linear_threshold}
+      answer:
+        shape: [20, 36]
+        doc: >-
+          memory answer density (eqs. 1-10) at the last recall: x = distance bin k (20),
+          y = angle bin a (36, 10 deg each); module index a * 20 + k is this row-major cell
+        neuron: {type: linear_threshold}
+
+      # --- steering: memory ----------------------------------------------------------------
+      memory_steer_left:
+        shape: [8, 1]
+        doc: "memory_target_j * compass_(j-2): sums to 2 D sin(phi_T - theta), the left drive"
+        neuron: {type: synthant.product}
+      memory_steer_right:
+        shape: [8, 1]
+        doc: "memory_target_j * compass_(j+2): sums to 2 D sin(theta - phi_T), the right drive"
+        neuron: {type: synthant.product}
+      memory_turn:
+        shape: [2, 1]
+        doc: "[left, right] towards the memory target, gated: (drive + 100 memory_on - 100)+"
+        neuron: {type: linear_threshold}
+      # --- steering: vector ----------------------------------------------------------------
+      vector_steer_left:
+        shape: [8, 1]
+        doc: "vector_target_j * compass_(j-2): the left drive towards the stored feeder"
+        neuron: {type: synthant.product}
+      vector_steer_right:
+        shape: [8, 1]
+        doc: "vector_target_j * compass_(j+2): the right drive towards the stored feeder"
+        neuron: {type: synthant.product}
+      vector_turn:
+        shape: [2, 1]
+        doc: "[left, right] towards G_goal, gated: (drive + 100 vector_on - 100)+"
+        neuron: {type: linear_threshold}
+      # --- steering: search ----------------------------------------------------------------
+      search_steer_left:
+        shape: [8, 1]
+        doc: "search_target_j * compass_(j-2): the left drive of the Lévy search"
+        neuron: {type: synthant.product}
+      search_steer_right:
+        shape: [8, 1]
+        doc: "search_target_j * compass_(j+2): the right drive of the Lévy search"
+        neuron: {type: synthant.product}
+      search_turn:
+        shape: [2, 1]
+        doc: "[left, right] towards the search target, gated: (drive + 100 search_on - 100)+"
+        neuron: {type: linear_threshold}
+
+connections:
+  # --- the anticipated feeder contact (see goal_contact) ---------------------------------
+  - {name: nest_contact, source: contact, target: goal_contact,
+     pattern: {type: tuples, tuples: [{source: [[1, 1]], target: [[1, 1]]}]}}
+  - {name: feeder_contact, source: contact, target: goal_contact,
+     synapse: {type: fixed, weight: 2.0},
+     pattern: {type: tuples, tuples: [{source: [[2, 1]], target: [[2, 1]]}]}}
+  - {name: feeder_odour, source: odour, target: goal_contact,
+     pattern: {type: foreach, source: all, target: {points: [[2, 1]]}}}
+  - {name: feeder_odour_bias, source: cruise, target: goal_contact, kind: inhibitory,
+     synapse: {type: fixed, weight: 1.2},
+     pattern: {type: tuples, tuples: [{source: [[1, 1]], target: [[2, 1]]}]}}
+
+  # ======================================================================================
+  # memory: target -> compass-gated products -> gated turn -> motor
+  # ======================================================================================
+  - {name: memory_to_left, source: memory_target, target: memory_steer_left, pattern: one_to_one}
+  - {name: memory_to_right, source: memory_target, target: memory_steer_right, pattern: one_to_one}
+  # the compass gates the products shifted by a quarter turn (2 cells), as in pi.yaml:
+  # left_j <- compass_(j-2), right_j <- compass_(j+2)  (post x pre)
+  - name: memory_compass_left
+    source: compass
+    target: memory_steer_left
+    kind: modulatory
+    weights: &compass_minus_2
+      - [0, 0, 0, 0, 0, 0, 1, 0]
+      - [0, 0, 0, 0, 0, 0, 0, 1]
+      - [1, 0, 0, 0, 0, 0, 0, 0]
+      - [0, 1, 0, 0, 0, 0, 0, 0]
+      - [0, 0, 1, 0, 0, 0, 0, 0]
+      - [0, 0, 0, 1, 0, 0, 0, 0]
+      - [0, 0, 0, 0, 1, 0, 0, 0]
+      - [0, 0, 0, 0, 0, 1, 0, 0]
+  - name: memory_compass_right
+    source: compass
+    target: memory_steer_right
+    kind: modulatory
+    weights: &compass_plus_2
+      - [0, 0, 1, 0, 0, 0, 0, 0]
+      - [0, 0, 0, 1, 0, 0, 0, 0]
+      - [0, 0, 0, 0, 1, 0, 0, 0]
+      - [0, 0, 0, 0, 0, 1, 0, 0]
+      - [0, 0, 0, 0, 0, 0, 1, 0]
+      - [0, 0, 0, 0, 0, 0, 0, 1]
+      - [1, 0, 0, 0, 0, 0, 0, 0]
+      - [0, 1, 0, 0, 0, 0, 0, 0]
+  # the 8 products of each side sum into one turn cell
+  - {name: memory_left_sum, source: memory_steer_left, target: memory_turn,
+     pattern: {type: foreach, source: all, target: {points: [[1, 1]]}}}
+  - {name: memory_right_sum, source: memory_steer_right, target: memory_turn,
+     pattern: {type: foreach, source: all, target: {points: [[2, 1]]}}}
+  # gate: +100 memory_on - 100 cruise, so the turn cells pass the drive only while memory_on
+  - {name: memory_gate, source: memory_on, target: memory_turn, synapse: {type: fixed, weight: 100.0}}
+  - {name: memory_bias, source: cruise, target: memory_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 100.0}}
+  - {name: memory_steer, source: memory_turn, target: motor, pattern: {type: tuples, tuples: [
+       {source: [[1, 1]], target: [[3, 1]]}, {source: [[2, 1]], target: [[4, 1]]}]}}
+
+  # ======================================================================================
+  # vector: the same circuit on G_goal - position
+  # ======================================================================================
+  - {name: vector_to_left, source: vector_target, target: vector_steer_left, pattern: one_to_one}
+  - {name: vector_to_right, source: vector_target, target: vector_steer_right, pattern: one_to_one}
+  - {name: vector_compass_left, source: compass, target: vector_steer_left, kind: modulatory,
+     weights: *compass_minus_2}
+  - {name: vector_compass_right, source: compass, target: vector_steer_right, kind: modulatory,
+     weights: *compass_plus_2}
+  - {name: vector_left_sum, source: vector_steer_left, target: vector_turn,
+     pattern: {type: foreach, source: all, target: {points: [[1, 1]]}}}
+  - {name: vector_right_sum, source: vector_steer_right, target: vector_turn,
+     pattern: {type: foreach, source: all, target: {points: [[2, 1]]}}}
+  - {name: vector_gate, source: vector_on, target: vector_turn, synapse: {type: fixed, weight: 100.0}}
+  - {name: vector_bias, source: cruise, target: vector_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 100.0}}
+  - {name: vector_steer, source: vector_turn, target: motor, pattern: {type: tuples, tuples: [
+       {source: [[1, 1]], target: [[3, 1]]}, {source: [[2, 1]], target: [[4, 1]]}]}}
+
+  # ======================================================================================
+  # search: the same circuit on the Lévy search's target
+  # ======================================================================================
+  - {name: search_to_left, source: search_target, target: search_steer_left, pattern: one_to_one}
+  - {name: search_to_right, source: search_target, target: search_steer_right, pattern: one_to_one}
+  - {name: search_compass_left, source: compass, target: search_steer_left, kind: modulatory,
+     weights: *compass_minus_2}
+  - {name: search_compass_right, source: compass, target: search_steer_right, kind: modulatory,
+     weights: *compass_plus_2}
+  - {name: search_left_sum, source: search_steer_left, target: search_turn,
+     pattern: {type: foreach, source: all, target: {points: [[1, 1]]}}}
+  - {name: search_right_sum, source: search_steer_right, target: search_turn,
+     pattern: {type: foreach, source: all, target: {points: [[2, 1]]}}}
+  - {name: search_gate, source: search_on, target: search_turn, synapse: {type: fixed, weight: 100.0}}
+  - {name: search_bias, source: cruise, target: search_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 100.0}}
+  - {name: search_steer, source: search_turn, target: motor, pattern: {type: tuples, tuples: [
+       {source: [[1, 1]], target: [[3, 1]]}, {source: [[2, 1]], target: [[4, 1]]}]}}
+
+  # ======================================================================================
+  # arbitration (spec §1.6) by inhibition; 10 > 8.5, the most a gated turn cell can hold
+  # ======================================================================================
+  # AVOID over all guidance
+  - {name: avoid_over_search, source: avoid_on, target: search_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 10.0}}
+  - {name: avoid_over_memory, source: avoid_on, target: memory_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 10.0}}
+  - {name: avoid_over_vector, source: avoid_on, target: vector_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 10.0}}
+  # FEEDER_APPROACH (odour) over all guidance: tropotaxis takes the last stretch
+  - {name: chemo_over_search, source: chemo_on, target: search_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 10.0}}
+  - {name: chemo_over_memory, source: chemo_on, target: memory_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 10.0}}
+  - {name: chemo_over_vector, source: chemo_on, target: vector_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 10.0}}
+  # LEVY_SEARCH over memory and vector guidance
+  - {name: search_over_memory, source: search_on, target: memory_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 10.0}}
+  - {name: search_over_vector, source: search_on, target: vector_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 10.0}}
+  # MEMORY_GUIDED over VECTOR_GUIDED
+  - {name: memory_over_vector, source: memory_on, target: vector_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 10.0}}
+  # any guidance over EXPLORE (explore_turn is clipped to [0, 1]: 5 silences it)
+  - {name: search_over_explore, source: search_on, target: explore_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 5.0}}
+  - {name: memory_over_explore, source: memory_on, target: explore_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 5.0}}
+  - {name: vector_over_explore, source: vector_on, target: explore_turn, kind: inhibitory,
+     synapse: {type: fixed, weight: 5.0}}

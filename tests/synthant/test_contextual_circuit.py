@@ -1,0 +1,77 @@
+"""The contextual layer wired into the SyntheticAnt (systems/synthant/contextual.yaml) and
+experiment (a), landmark stability (systems/experiments/landmark_stability.yaml)."""
+
+import numpy as np
+import pytest
+
+import neurosim
+from neurosim.build import build
+from neurosim.cli import main
+from neurosim.trace import Trace
+
+EXPERIMENT = ("systems", "experiments", "landmark_stability.yaml")
+
+
+@pytest.fixture(scope="module")
+def experiment(request):
+    return request.config.rootpath.joinpath(*EXPERIMENT)
+
+
+def test_experiment_validates_and_builds(experiment):
+    spec = neurosim.load(experiment)
+    assert spec.episodes.count == 30
+    assert spec.episodes.first_timeout == 90000 and spec.episodes.timeout == 9000
+    arena = spec.processes["arena"].module.params
+    (m,) = arena["manipulations"]
+    assert m["from_run"] == 2 and m["min_shift"] == 0.5 and m["clearance"] == 0.2
+    assert list(m["displace"]) == [f"L{i}" for i in range(1, 10)]  # L10 stays
+    built = build(spec)
+    assert "contextual" in built.modules
+    for g in ("memory_turn", "vector_turn", "search_turn", "memory_on", "vector_on",
+              "search_on", "explore_turn"):
+        assert g in built.groups
+    # the big channel groups are not recorded per tick
+    assert not spec.record.groups.get("identity")
+
+
+@pytest.fixture(scope="module")
+def short_trace(tmp_path_factory, experiment):
+    out = tmp_path_factory.mktemp("ctx") / "ls.h5"
+    # three runs with a nearer feeder (as test_synthant_system.py): run 1 explores, runs 2-3
+    # have a stored nest->feeder vector and landmark memories
+    code = main(["run", str(experiment), "-o", str(out), "--quiet",
+                 "--set", "episodes.count=3", "--set", "episodes.timeout=4000",
+                 "--set", "episodes.first_timeout=9000",
+                 "--set", "processes.arena.module.params.arena.feeder_distance=1.2",
+                 "--set", "seed=3"])
+    assert code == 0
+    return out
+
+
+def test_later_runs_are_guided(short_trace):
+    with Trace(short_trace) as tr:
+        eps = tr.episodes
+        assert len(eps) == 3 and all(e["outcome"] == "goal" for e in eps), eps
+        # the first run stores a sequence at the feeder
+        seqs = tr.events("sequence")
+        assert any(s["episode"] == 0 for s in seqs)
+        mode = tr.module("contextual", "mode")[:, 0]
+        ticks = tr.ticks
+        for e in eps[1:]:
+            i0, i1 = np.searchsorted(ticks, [e["start_tick"], e["end_tick"]])
+            m = mode[i0:i1 + 1]
+            guided = np.isin(m, (1.0, 2.0)).mean()   # vector or memory
+            assert guided > 0.5, (e, guided)
+        # and the guidance reaches the wheels: vector_on/memory_on gates are recorded
+        assert tr.group("vector_on")[np.searchsorted(ticks, eps[1]["start_tick"]) + 5, 0] == 1.0
+
+
+def test_reliability_is_recorded_per_episode(short_trace):
+    with Trace(short_trace) as tr:
+        rel = tr.module("contextual", "reliability")
+        assert rel.shape == (3, 24)
+        ids = list(tr.dataset_attrs("modules/contextual/reliability")["landmark_ids"])
+        assert len(ids) == 24
+        seen = rel[~np.isnan(rel)]
+        assert seen.size and ((seen >= 0) & (seen <= 1)).all()
+        assert tr.events("manipulation")  # L1..L9 displaced from run 2 on
