@@ -140,6 +140,10 @@ class ContextualParams(Params):
         Search started by a displaced landmark of r ≥ r_low.
     geometry_wait : int
         Ticks an encounter may wait for its bearing and size.
+    rearm_ticks : int
+        An encounter is an on-period of ``encounter_id`` (any channel) after at least this many
+        ticks with every channel off: the identity may flicker between neighbouring channels
+        during one pass, and one pass must be one reliability update (spec §2.6).
     labels : list of str, optional
         Channel labels for ``landmark_ids``; default ``hue_000``, ``hue_015``, ...
     """
@@ -157,6 +161,7 @@ class ContextualParams(Params):
     target_origin: Literal["landmark", "robot"] = "landmark"
     violation_search: Literal["missing", "low_confidence", "off"] = "missing"
     geometry_wait: int = Field(6, ge=0)
+    rearm_ticks: int = Field(10, ge=1)
     labels: list[str] | None = None
 
 
@@ -250,7 +255,10 @@ class Contextual(Module):
         """Per-run state: edges, pending encounters, targets."""
         nc = self.params.channels
         self._prev_id = np.zeros(nc, dtype=bool)
+        self._off_ticks = self.params.rearm_ticks  # ticks since any encounter_id was on
         self._prev_feeder = False
+        self._stored = False  # this run's sequence is in the LTM
+        self._last = (np.zeros(self.params.hda_cells), np.zeros(2), 0)  # hda_local, pos, tick
         # identity -> (ticks waited, B snapshot, G snapshot)
         self._pending: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}
         self._target: np.ndarray | None = None  # V* of the last recall
@@ -292,11 +300,29 @@ class Contextual(Module):
         self._reset_run()
 
     def on_episode_end(self, index: int, outcome: str) -> dict[str, np.ndarray]:
-        """Stop any search; return r per identity channel (NaN for never-seen)."""
+        """Stop any search; store a run that reached the goal; return r per identity channel.
+
+        The arena ends a run on the tick it senses feeder contact, before the ``contact``
+        group can carry it here, so a goal run not yet stored is stored now from the last
+        tick's HDA and position.
+        """
         if self.search.active:
             self.search.stop()
             self._emit_search_end("episode_end")
+        if outcome == "goal" and not self._stored:
+            self._store_run(*self._last)
         return {"reliability": self.reliability_row()}
+
+    def _store_run(self, hda_local, pos, tick) -> None:
+        """STM -> LTM at the feeder (once per run)."""
+        if self._stored:
+            return
+        self._stored = True
+        seq = self.memory.on_goal(hda_local, pos, tick)
+        self.ctx.emit("sequence", uid=seq.uid, segments=len(seq.segments),
+                      x=float(pos[0]), y=float(pos[1]))
+        self._target = None
+        self._answer[:] = 0.0
 
     def episode_recordables(self) -> dict[str, tuple[int, ...]]:
         """One ``(channels,)`` row of reliabilities per episode."""
@@ -332,9 +358,15 @@ class Contextual(Module):
         odour = bool(np.ravel(inputs["odour_on"])[0] > 0.5)
         hda_local = np.ravel(inputs["hda_local"]).astype(float)
 
-        for k in np.flatnonzero(on & ~self._prev_id):
-            self._pending[int(k)] = (0, hda_local.copy(), pos.copy())
+        if on.any():
+            if self._off_ticks >= p.rearm_ticks:  # a new on-period: one encounter, its identity
+                k = int(np.argmax(np.where(on, enc, -np.inf)))
+                self._pending[k] = (0, hda_local.copy(), pos.copy())
+            self._off_ticks = 0
+        else:
+            self._off_ticks += 1
         self._prev_id = on.copy()
+        self._last = (hda_local.copy(), pos.copy(), tick)
 
         started_now = False
         rs: list[float] = []
@@ -374,11 +406,7 @@ class Contextual(Module):
 
         feeder = bool(np.ravel(inputs["contact"])[1] > 0.5)
         if feeder and not self._prev_feeder:
-            seq = self.memory.on_goal(hda_local, pos, tick)
-            self.ctx.emit("sequence", uid=seq.uid, segments=len(seq.segments),
-                          x=float(pos[0]), y=float(pos[1]))
-            self._target = None
-            self._answer[:] = 0.0
+            self._store_run(hda_local, pos, tick)
         self._prev_feeder = feeder
         self._write(outputs)
 
@@ -470,6 +498,8 @@ class Contextual(Module):
         """Plain snapshot: the cores' ``state()`` (with the search's random stream) and ours."""
         own = {
             "prev_id": self._prev_id.copy(), "prev_feeder": self._prev_feeder,
+            "off_ticks": self._off_ticks, "stored": self._stored,
+            "last": (self._last[0].copy(), self._last[1].copy(), self._last[2]),
             "pending": {k: (w, b.copy(), g.copy()) for k, (w, b, g) in self._pending.items()},
             "target": None if self._target is None else self._target.copy(),
             "origin": self._origin.copy(), "answer": self._answer.copy(),
@@ -486,6 +516,9 @@ class Contextual(Module):
         o = state["own"]
         self._prev_id = np.array(o["prev_id"], dtype=bool)
         self._prev_feeder = bool(o["prev_feeder"])
+        self._off_ticks = int(o["off_ticks"])
+        self._stored = bool(o["stored"])
+        self._last = (np.array(o["last"][0]), np.array(o["last"][1]), int(o["last"][2]))
         self._pending = {int(k): (int(w), np.array(b), np.array(g))
                          for k, (w, b, g) in o["pending"].items()}
         self._target = None if o["target"] is None else np.array(o["target"])

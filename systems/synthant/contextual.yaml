@@ -43,7 +43,8 @@ processes:
         hda_local: hda_local           # pi.yaml: B, displacement since the last encounter
         hda_global: hda_global         # pi.yaml: G, the PI position
         compass: compass               # world.yaml: heading
-        contact: goal_contact          # [nest, feeder], the feeder cell anticipated (below)
+        contact: contact               # world.yaml: [nest, feeder] (a goal run is also
+                                       # stored when the episode ends with "goal")
         odour_on: chemo_on             # reactive.yaml: FEEDER_APPROACH pre-empts the search
       outputs:
         memory_target: memory_target
@@ -55,21 +56,6 @@ processes:
         confidence: confidence
         answer: answer
     groups:
-      # --- feeder contact, anticipated ------------------------------------------------------
-      # WORKAROUND. The arena ends the episode ("goal") on the very tick it senses feeder
-      # contact; its contact output reaches the contact group one tick later, i.e. after the
-      # episode boundary, so the module would never see the feeder edge and never store a run
-      # (no LTM, no vector / memory guidance). Until the module stores the run itself when an
-      # episode ends with "goal" (see the report), its feeder input fires a little earlier:
-      # when the mean odour reaches 0.85, i.e. within sqrt(-2 ln 0.85) sigma = 0.14 m of the
-      # feeder centre (contact is at 0.085 m): 2-4 ticks before the goal on the approach.
-      goal_contact:
-        shape: [2, 1]
-        doc: >-
-          [nest, feeder]: nest = contact_nest; feeder = [odour_L + odour_R + 2 contact_feeder
-          - 1.2 >= 0.5], i.e. mean odour >= 0.85 (or actual contact)
-        neuron: {type: integrate_fire, threshold: 0.5}
-        reset: episode
       # --- module outputs ------------------------------------------------------------------
       # target codes take negative values (D cos < 0 away from the target): threshold -1e9
       # lets them through unchanged, as home_vec in pi.yaml
@@ -155,18 +141,6 @@ processes:
         neuron: {type: linear_threshold}
 
 connections:
-  # --- the anticipated feeder contact (see goal_contact) ---------------------------------
-  - {name: nest_contact, source: contact, target: goal_contact,
-     pattern: {type: tuples, tuples: [{source: [[1, 1]], target: [[1, 1]]}]}}
-  - {name: feeder_contact, source: contact, target: goal_contact,
-     synapse: {type: fixed, weight: 2.0},
-     pattern: {type: tuples, tuples: [{source: [[2, 1]], target: [[2, 1]]}]}}
-  - {name: feeder_odour, source: odour, target: goal_contact,
-     pattern: {type: foreach, source: all, target: {points: [[2, 1]]}}}
-  - {name: feeder_odour_bias, source: cruise, target: goal_contact, kind: inhibitory,
-     synapse: {type: fixed, weight: 1.2},
-     pattern: {type: tuples, tuples: [{source: [[1, 1]], target: [[2, 1]]}]}}
-
   # ======================================================================================
   # memory: target -> compass-gated products -> gated turn -> motor
   # ======================================================================================

@@ -124,16 +124,36 @@ def test_p_obs_is_the_geometry():
     np.testing.assert_allclose(d.mod.memory.stm[-1].G, pos, atol=1e-9)
 
 
-def test_one_encounter_per_rising_edge():
+def test_one_encounter_per_on_period():
     d = Driver()
     d.start()
     for _ in range(20):
         d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0)
     assert len(d.events("encounter")) == 1
+    # a flicker of the identity (off for fewer than rearm_ticks) is the same pass
     d.step((1.0, 0.0))
     for _ in range(3):
         d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0)
+    assert len(d.events("encounter")) == 1
+    # off for rearm_ticks: the next on-period is a new encounter
+    for _ in range(d.mod.params.rearm_ticks):
+        d.step((1.0, 0.0))
+    for _ in range(3):
+        d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0)
     assert len(d.events("encounter")) == 2
+
+
+def test_a_goal_run_is_stored_at_episode_end():
+    # the arena ends the run on the tick of feeder contact, before `contact` reaches the module
+    d = Driver()
+    d.start()
+    for _ in range(5):
+        d.step((1.0, 0.0))
+    d.mod.on_episode_end(0, "goal")
+    assert len(d.events("sequence")) == 1
+    assert len(d.mod.memory.ltm) == 1
+    d.mod.on_episode_end(0, "goal")  # at most once per run
+    assert len(d.events("sequence")) == 1
 
 
 def test_encounter_waits_for_its_bearing_with_edge_snapshots():
