@@ -619,6 +619,15 @@ def _in_ellipse(pair, x, y, cx, cy, width: float, height: float) -> np.ndarray:
 # =============================================================================================
 
 
+def _window(p, cx, cy, cells, inside):
+    """Cells of the outer shape minus those inside the inner one (IQR's window arborizations)."""
+    cx = np.asarray(cx, dtype=np.float64)
+    cy = np.asarray(cy, dtype=np.float64)
+    pair, x, y = cells(cx, cy, float(p.outer_width), float(p.outer_height))
+    out = ~inside(pair, x, y, cx, cy, float(p.inner_width), float(p.inner_height))
+    return pair[out], x[out], y[out]
+
+
 class ArborizationParams(BaseParams):
     """Parameters every arborization has.
 
@@ -741,11 +750,7 @@ class ArbRectWindow(Arborization):
     @staticmethod
     def cells(p: Params, cx, cy, topo: Topology, rng: np.random.Generator):
         """Return the window's cells around each centre."""
-        cx = np.asarray(cx, dtype=np.float64)
-        cy = np.asarray(cy, dtype=np.float64)
-        pair, x, y = rect_cells(cx, cy, float(p.outer_width), float(p.outer_height))
-        out = ~_in_rect(pair, x, y, cx, cy, float(p.inner_width), float(p.inner_height))
-        return pair[out], x[out], y[out]
+        return _window(p, cx, cy, rect_cells, _in_rect)
 
 
 @ARBORIZATIONS.register("ellipse_window")
@@ -771,11 +776,7 @@ class ArbEllipseWindow(Arborization):
     @staticmethod
     def cells(p: Params, cx, cy, topo: Topology, rng: np.random.Generator):
         """Return the window's cells around each centre."""
-        cx = np.asarray(cx, dtype=np.float64)
-        cy = np.asarray(cy, dtype=np.float64)
-        pair, x, y = ellipse_cells(cx, cy, float(p.outer_width), float(p.outer_height))
-        out = ~_in_ellipse(pair, x, y, cx, cy, float(p.inner_width), float(p.inner_height))
-        return pair[out], x[out], y[out]
+        return _window(p, cx, cy, ellipse_cells, _in_ellipse)
 
 
 @ARBORIZATIONS.register("random")
