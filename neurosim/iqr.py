@@ -481,6 +481,26 @@ class _Importer:
 
     # -- parameters ----------------------------------------------------------------------
 
+    def map_params(self, node, given, names, model, ns_type, path, what):
+        """Map IQR parameters ``(iqr_name, text, node)`` to neurosim names of ``model``.
+
+        Parameters without a value are noted and ignored; those the type does not have are
+        listed in one note and dropped. Returns ``(name, iqr_name, text, node)`` tuples.
+        """
+        values, dropped = [], []
+        for iqr_name, text, p in given:
+            name = names.get(iqr_name)
+            if text is None:
+                self.note(p, path, f"parameter '{iqr_name}' has no value; ignored", what)
+            elif name is None or name not in model.model_fields:
+                dropped.append(f"{iqr_name}={text}")
+            else:
+                values.append((name, iqr_name, text, p))
+        if dropped:
+            self.note(node, path, f"parameters {ns_type} does not have: {', '.join(dropped)}; "
+                      "dropped", what)
+        return values
+
     def params(self, model: Any, raw: list[tuple[str, str, str, ET.Element]], path: tuple,
                what: str, prefix: str = "") -> dict:
         """Validate IQR parameter strings against a neurosim parameter model, clamping.
@@ -784,18 +804,7 @@ class _Importer:
                       f"type (a user-defined type whose code is not in the file); the group "
                       f"is kept as linear_threshold{hint}. Review its dynamics.", what)
         model = NEURONS.get(ns_type).Params
-        values, dropped = [], []
-        for iqr_name, text, p in raw:
-            name = NEURON_PARAMS.get(iqr_name)
-            if text is None:
-                self.note(p, path, f"parameter '{iqr_name}' has no value; ignored", what)
-            elif name is None or name not in model.model_fields:
-                dropped.append(f"{iqr_name}={text}")
-            else:
-                values.append((name, iqr_name, text, p))
-        if dropped:
-            self.note(n, path, f"parameters {ns_type} does not have: {', '.join(dropped)}; "
-                      "dropped", what)
+        values = self.map_params(n, raw, NEURON_PARAMS, model, ns_type, path, what)
         params = self.params(model, values, path, what)
         params = self.check_neuron(ns_type, params, n, path, what)
         return {"type": ns_type, **params}
@@ -1019,23 +1028,16 @@ class _Importer:
                       "as fixed weight 1", what)
             ns_type = "fixed"
         cls = SYNAPSES.get(ns_type)
-        raw, dropped = [], []
+        given = []
         for p in _kids(s, "Parameter"):
             iqr_name, text = p.get("name") or "", p.get("value")
-            name = SYNAPSE_PARAMS.get(iqr_name)
             if ns_type == "hebbian" and iqr_name == "decay":
                 self.note(p, path, f"IQR's Hebbian decay={text} is declared but ignored by "
                           "IQR's code, so it is not mapped (neurosim's decay stays 0 and the "
                           "dynamics stay IQR's)", what, loss=False)
-            elif text is None:
-                self.note(p, path, f"parameter '{iqr_name}' has no value; ignored", what)
-            elif name is None or name not in cls.Params.model_fields:
-                dropped.append(f"{iqr_name}={text}")
             else:
-                raw.append((name, iqr_name, text, p))
-        if dropped:
-            self.note(s, path, f"parameters {ns_type} does not have: {', '.join(dropped)}; "
-                      "dropped", what)
+                given.append((iqr_name, text, p))
+        raw = self.map_params(s, given, SYNAPSE_PARAMS, cls.Params, ns_type, path, what)
         synapse = {"type": ns_type, **self.params(cls.Params, raw, path, what)}
         feedback = self.feedback(s, cls, tgt_type, tgt_states, path, target, what)
         return synapse, feedback
