@@ -366,7 +366,7 @@ class Contextual(Module):
         else:
             self._off_ticks += 1
         self._prev_id = on.copy()
-        self._last = (hda_local.copy(), pos.copy(), tick)
+        self._last = (hda_local, pos, tick)  # both are fresh arrays this tick
 
         started_now = False
         rs: list[float] = []
