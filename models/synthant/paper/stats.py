@@ -1,0 +1,70 @@
+"""Statistics shared by the experiments: the "holds" rule of spec §4 and skewness.
+
+Spec §4: a criterion *holds* if it holds for the median over seeds and in at least 80 % of the
+seeds, unless stated otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+SEED_SHARE = 0.8
+
+
+def _num(x: float) -> float | None:
+    """A JSON-safe float (NaN and inf become ``None``)."""
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def criterion(values: Sequence[float], test: Callable[[float], bool], what: str,
+              share: float = SEED_SHARE, median_test: bool = True) -> dict[str, Any]:
+    """Evaluate a per-seed criterion with the §4 rule.
+
+    Parameters
+    ----------
+    values : sequence of float
+        One value per seed (NaN: the seed could not be evaluated; it counts as a failure).
+    test : callable
+        ``test(value) -> bool``: whether the criterion holds for one value.
+    what : str
+        Human-readable statement of the criterion, e.g. ``"TRT(22) / baseline >= 2"``.
+    share : float
+        Share of seeds in which it must hold (0.8).
+    median_test : bool
+        Also require ``test(median)`` (the §4 rule); ``False`` for share-only criteria.
+
+    Returns
+    -------
+    dict
+        ``what``, ``value`` (median), ``iqr`` ([q1, q3]), ``share`` (fraction of seeds where it
+        holds), ``n_seeds``, ``holds``.
+    """
+    v = np.asarray(values, dtype=float)
+    ok = np.array([math.isfinite(x) and bool(test(x)) for x in v], dtype=bool)
+    finite = v[np.isfinite(v)]
+    med = float(np.median(finite)) if finite.size else math.nan
+    q1, q3 = (np.percentile(finite, [25, 75]) if finite.size else (math.nan, math.nan))
+    frac = float(ok.mean()) if v.size else 0.0
+    holds = frac >= share and (not median_test or (math.isfinite(med) and bool(test(med))))
+    return {"what": what, "value": _num(med), "iqr": [_num(q1), _num(q3)], "share": frac,
+            "n_seeds": int(v.size), "holds": bool(holds)}
+
+
+def report(what: str, value: Any, holds: bool | None, **extra: Any) -> dict[str, Any]:
+    """A criterion record computed another way (a test over pooled data, or reported only)."""
+    return {"what": what, "value": value, "holds": holds, **extra}
+
+
+def skewness(x) -> float:
+    """Population skewness g1 = m3 / m2^(3/2) (spec §4.1); 0 for a constant sample."""
+    x = np.asarray(x, dtype=float).ravel()
+    d = x - x.mean()
+    m2 = float(np.mean(d * d))
+    if m2 == 0.0:
+        return 0.0
+    return float(np.mean(d ** 3) / m2 ** 1.5)
