@@ -258,6 +258,10 @@ class LevyParams(Params):
     con_mode : {"events", "distinct"}
         con over all encounter events (§3.1) or over distinct identities, each with its latest
         r (F5's option; needs ``ids`` in :meth:`LevySearch.step`).
+    theta_fixed : float, optional
+        Experiment (b) (§4.2): every search uses this θ (s) whatever its kind and the
+        violating landmark's r; ``None`` (default) uses θ_miss / θ_lc as above. An explicit
+        ``theta`` passed to :meth:`LevySearch.start` still wins.
     theta_reading : {"dwell", "reach"}
         How θ acts (module notes): dwell time per anchor (§3.1), or anchor step per window.
     reach_window, reach_theta_ref : float
@@ -290,6 +294,7 @@ class LevyParams(Params):
     max_lc_per_run: int = Field(1, ge=0)
     lc_max_windows: int | None = Field(None, ge=1)
     con_mode: Literal["events", "distinct"] = "events"
+    theta_fixed: PositiveFloat | None = None
     theta_reading: Literal["dwell", "reach"] = "dwell"
     reach_window: PositiveFloat = 8.0
     reach_theta_ref: PositiveFloat = 8.0
@@ -427,13 +432,16 @@ class LevySearch:
 
         "High for a missing landmark, and linearly decreasing with the confidence in the
         landmark" for a low-confidence one: θ_lc·(1 − r/r_low), at least θ_floor.
+        ``theta_fixed``, when set, replaces both (experiment (b)).
         """
         p = self.params
+        if kind not in ("missing", "low_confidence"):
+            raise ValueError(f"unknown search kind {kind!r}")
+        if p.theta_fixed is not None:
+            return p.theta_fixed
         if kind == "missing":
             return p.theta_miss
-        if kind == "low_confidence":
-            return max(p.theta_floor, p.theta_lc * (1.0 - confidence / p.r_low))
-        raise ValueError(f"unknown search kind {kind!r}")
+        return max(p.theta_floor, p.theta_lc * (1.0 - confidence / p.r_low))
 
     def new_run(self) -> None:
         """Start of an episode: stop any search and re-allow one low-confidence search (F5)."""
@@ -602,8 +610,13 @@ class LevySearch:
         }
 
     def load_state(self, state: dict[str, Any]) -> None:
-        """Restore a :meth:`state` snapshot in place (the rng keeps its object, takes the state)."""
-        self.params = LevyParams(**state["params"])
+        """Restore a :meth:`state` snapshot in place (the rng keeps its object, takes the state).
+
+        The parameters are *not* restored: the receiver keeps its own, so a checkpoint can be
+        continued with other search parameters (experiment (b) branches one checkpoint into
+        several θ; ``neurosim run --restore CKPT --set ...``). A search active in the snapshot
+        keeps the θ it started with. :meth:`from_state` rebuilds with the saved parameters.
+        """
         self.rng.bit_generator.state = state["rng"]
         for k, v in state["fields"].items():
             setattr(self, k, _plain(v))

@@ -187,6 +187,27 @@ def test_theta_ordering():
         s.theta_for("other", 0.5)
 
 
+def test_theta_fixed_overrides_every_kind():
+    s = LevySearch(LevyParams(theta_fixed=16.0), np.random.default_rng(0))
+    assert s.theta_for("missing", 0.1) == 16.0
+    assert s.theta_for("low_confidence", 0.1) == 16.0
+    assert s.theta_for("low_confidence", 0.9) == 16.0  # no floor, no r dependence
+    with pytest.raises(ValueError):
+        s.theta_for("other", 0.5)
+    assert s.start((1.0, 0.0), "low_confidence", 0.1) and s.theta == 16.0
+    s.new_run()
+    assert s.start((1.0, 0.0), "missing", 0.1) and s.theta == 16.0
+    s.new_run()
+    assert s.start((1.0, 0.0), "missing", 0.1, theta=3.0) and s.theta == 3.0  # explicit wins
+    # the dwell reading: windows last the fixed θ
+    s = LevySearch(LevyParams(theta_fixed=4.0), np.random.default_rng(0))
+    s.start((1.0, 0.0), "missing", 0.1)
+    follow_anchor(s, int(8.5 / DT))
+    assert np.diff([a.t for a in s.anchors]) == pytest.approx(4.0, abs=2 * DT)
+    with pytest.raises(ValueError):
+        LevyParams(theta_fixed=0.0)
+
+
 def test_measured_dwell_is_theta():
     s = LevySearch(LevyParams(), np.random.default_rng(0))
     assert s.start((1.0, 0.0), "low_confidence", 0.25)  # θ = 4 s
@@ -468,7 +489,7 @@ def test_state_round_trip_continues_identically():
     x, y, h = poses[-1]
     snap = pickle.loads(pickle.dumps(s.state()))
     clone = LevySearch.from_state(snap)
-    other = LevySearch(LevyParams(), np.random.default_rng(0))
+    other = LevySearch(LevyParams(levy_mode="loop"), np.random.default_rng(0))
     other.load_state(snap)
     a, _ = unicycle(s, (x, y), h, 900)
     b, _ = unicycle(clone, (x, y), h, 900)
@@ -478,6 +499,25 @@ def test_state_round_trip_continues_identically():
     assert s.anchors == clone.anchors and s.lc_started == clone.lc_started == 1
     # the snapshot was not aliased by the live object's progress
     assert snap["fields"]["_t"] < s._t
+
+
+def test_load_state_keeps_the_receivers_parameters():
+    # a checkpoint continued with other search parameters (experiment (b) branches one
+    # checkpoint into several θ): the snapshot's fields and stream, the receiver's params
+    s = LevySearch(LevyParams(), np.random.default_rng(5))
+    s.start((1.0, 0.5), "missing", 0.1)
+    unicycle(s, (1.0, 0.5), 0.2, 100)
+    s.new_run()  # between runs, as at an episode-boundary checkpoint
+    snap = s.state()
+    branch = LevySearch(LevyParams(theta_fixed=4.0, theta_reading="reach"),
+                        np.random.default_rng(0))
+    branch.load_state(snap)
+    assert branch.params.theta_fixed == 4.0 and branch.params.theta_reading == "reach"
+    assert branch.rng.bit_generator.state == s.rng.bit_generator.state
+    assert branch.searches == 1
+    assert branch.start((1.0, 0.5), "missing", 0.1) and branch.theta == 4.0
+    # from_state rebuilds with the saved parameters
+    assert LevySearch.from_state(snap).params == s.params
 
 
 # --------------------------------------------------------------------------- properties
