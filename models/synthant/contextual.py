@@ -53,10 +53,12 @@ port                   size             encoding
 =====================  ===============  ====================================================
 
 Recorded: ``mode`` (1,) every recorded tick, 0 nothing, 1 vector, 2 memory, 3 search (the
-highest target on); ``position`` (2,), the decoded PI position. Per episode ``reliability``
-(channels,): r per identity channel at the episode's end, NaN for never-seen identities.
-Trace attributes: ``landmark_ids`` (channel labels), ``channel_hue_deg``,
-``answer_angles_deg``, ``answer_distances``.
+highest target on); ``position`` (2,), the decoded PI position. Per episode, at its end, one
+column per landmark of ``landmarks`` (else per identity channel), NaN for never-seen
+identities: ``reliability`` r; ``t_ret``, the last run the landmark was met; ``goal_vectors``
+(2 per column), L → feeder = G_goal − P_L on the most recent sequence with L (the §4.1
+readout). Trace attributes: ``landmark_ids`` (the column names), ``landmark_channels``,
+``channel_hue_deg``, ``answer_angles_deg``, ``answer_distances``.
 
 Events (payload keys in brackets):
 
@@ -103,7 +105,7 @@ import math
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field, PositiveFloat, PositiveInt
+from pydantic import Field, NonNegativeFloat, NonNegativeInt, PositiveFloat, PositiveInt
 
 from neurosim.modules import Module, ModuleContext, Port
 from neurosim.types.base import Params
@@ -113,6 +115,32 @@ from .levy import LevyParams, LevySearch
 from .memory import AnswerGrid, ContextualMemory, MemoryParams, decode_hda, mixture_density
 
 _MODE_NONE, _MODE_VECTOR, _MODE_MEMORY, _MODE_SEARCH = 0.0, 1.0, 2.0, 3.0
+_NOISE_BLOCK = 256  # route-noise draws per Generator call (a call costs as much as a draw)
+
+
+class RouteNoiseParams(Params):
+    r"""Route variability (spec §1.6): Ornstein-Uhlenbeck noise on the commanded heading.
+
+    The memory and vector targets are rotated by an angle n(t) with
+    ``n ← n·e^(−dt/τ) + σ·sqrt(1 − e^(−2 dt/τ))·ξ``, ξ ~ N(0, 1) (the exact discretisation of
+    the OU process, stationary s.d. σ), so that each run visits a subset of the landmarks.
+
+    Attributes
+    ----------
+    sigma_deg : float
+        Stationary s.d. σ (deg), 10 (a mild meander).
+    tau : float
+        Correlation time τ (s), 3.
+    training_sigma_deg : float
+        σ in the first ``training_runs`` runs: 50 in experiment (a) (spec §10.2).
+    training_runs : int
+        Number of training runs with ``training_sigma_deg`` (0: none).
+    """
+
+    sigma_deg: NonNegativeFloat = 10.0
+    tau: PositiveFloat = 3.0
+    training_sigma_deg: NonNegativeFloat = 50.0
+    training_runs: NonNegativeInt = 0
 
 
 class ContextualParams(Params):
@@ -144,8 +172,13 @@ class ContextualParams(Params):
         An encounter is an on-period of ``encounter_id`` (any channel) after at least this many
         ticks with every channel off: the identity may flicker between neighbouring channels
         during one pass, and one pass must be one reliability update (spec §2.6).
-    labels : list of str, optional
-        Channel labels for ``landmark_ids``; default ``hue_000``, ``hue_015``, ...
+    landmarks : dict of str to float, optional
+        Landmark name → hue (deg), as in the arena (its ``landmark_hue_deg`` attr). Each name
+        labels the identity channel nearest its hue, and the per-episode datasets get one
+        column per landmark (attr ``landmark_ids`` = the names). Default: one column per
+        channel, labelled ``hue_000``, ``hue_015``, ...
+    route_noise : RouteNoiseParams
+        Ornstein-Uhlenbeck heading noise on the memory and vector targets (spec §1.6).
     """
 
     memory: MemoryParams = Field(default_factory=MemoryParams)
@@ -162,7 +195,8 @@ class ContextualParams(Params):
     violation_search: Literal["missing", "low_confidence", "off"] = "missing"
     geometry_wait: int = Field(6, ge=0)
     rearm_ticks: int = Field(10, ge=1)
-    labels: list[str] | None = None
+    landmarks: dict[str, float] | None = None
+    route_noise: RouteNoiseParams = Field(default_factory=RouteNoiseParams)
 
 
 def vector_code(v, n: int) -> np.ndarray:
@@ -236,15 +270,28 @@ class Contextual(Module):
             "answer": Port(p.answer_angles * p.answer_distances,
                            "memory answer density [angle, distance]"),
         }
-        self.labels = (list(p.labels) if p.labels is not None
-                       else [f"hue_{round(360.0 * k / nc):03d}" for k in range(nc)])
-        if len(self.labels) != nc:
-            raise ValueError(f"labels has {len(self.labels)} entries, channels is {nc}")
+        # channel labels (events), and the channels recorded per episode with their names
+        self.labels = [f"hue_{round(360.0 * k / nc):03d}" for k in range(nc)]
+        self.columns = list(range(nc))
+        if p.landmarks is not None:
+            self.columns = [round(h / 360.0 * nc) % nc for h in p.landmarks.values()]
+            if len(set(self.columns)) != len(self.columns):
+                raise ValueError(f"landmarks: two hues share an identity channel (channels "
+                                 f"{self.columns} for {list(p.landmarks)})")
+            for name, k in zip(p.landmarks, self.columns, strict=True):
+                self.labels[k] = name
+        self.column_ids = [self.labels[k] for k in self.columns]
         m = p.memory
         self.grid = AnswerGrid(2.0 * np.pi * np.arange(p.answer_angles) / p.answer_angles,
                                np.linspace(0.0, m.distance_max * m.diagonal, p.answer_distances))
         self.memory = ContextualMemory(m)
         self.search = LevySearch(p.search, ctx.rng)
+        # route noise has its own stream (spawned: the search's draws stay as they were)
+        self._noise_rng = ctx.rng.spawn(1)[0]
+        self._noise = np.zeros(_NOISE_BLOCK)
+        self._noise_i = _NOISE_BLOCK
+        self._heading_noise = 0.0
+        self._sigma = 0.0
         self.mode = np.zeros(1)
         self.position = np.zeros(2)
         self._reset_run()
@@ -279,13 +326,17 @@ class Contextual(Module):
         r = self.memory.r
         return float(np.mean(list(r.values()))) if r else 1.0
 
-    def reliability_row(self) -> np.ndarray:
-        """Return r per identity channel (NaN for never-seen identities)."""
-        out = np.full(self.params.channels, np.nan)
-        for k, r in self.memory.r.items():
-            if 0 <= k < out.size:
-                out[k] = r
+    def _row(self, table: dict[int, Any], shape: tuple[int, ...] = ()) -> np.ndarray:
+        """One value of ``table`` (identity → value) per recorded column, NaN where absent."""
+        out = np.full((len(self.columns), *shape), np.nan)
+        for j, k in enumerate(self.columns):
+            if k in table:
+                out[j] = table[k]
         return out
+
+    def reliability_row(self) -> np.ndarray:
+        """Return r per recorded column (NaN for never-seen identities)."""
+        return self._row(self.memory.r)
 
     # ------------------------------------------------------------------ Module interface
 
@@ -298,6 +349,10 @@ class Contextual(Module):
         self.memory.start_run(index + 1)
         self.search.new_run()
         self._reset_run()
+        rn = self.params.route_noise
+        self._sigma = math.radians(rn.training_sigma_deg if index < rn.training_runs
+                                   else rn.sigma_deg)
+        self._heading_noise = 0.0
 
     def on_episode_end(self, index: int, outcome: str) -> dict[str, np.ndarray]:
         """Stop any search; store a run that reached the goal; return r per identity channel.
@@ -311,7 +366,9 @@ class Contextual(Module):
             self._emit_search_end("episode_end")
         if outcome == "goal" and not self._stored:
             self._store_run(*self._last)
-        return {"reliability": self.reliability_row()}
+        return {"reliability": self.reliability_row(),
+                "goal_vectors": self._row(self.memory.goal_vectors(), (2,)),
+                "t_ret": self._row(self.memory.t_ret)}
 
     def _store_run(self, hda_local, pos, tick) -> None:
         """STM -> LTM at the feeder (once per run)."""
@@ -325,8 +382,9 @@ class Contextual(Module):
         self._answer[:] = 0.0
 
     def episode_recordables(self) -> dict[str, tuple[int, ...]]:
-        """One ``(channels,)`` row of reliabilities per episode."""
-        return {"reliability": (self.params.channels,)}
+        """Per episode: ``reliability``, ``t_ret`` (columns,) and ``goal_vectors`` (columns, 2)."""
+        nc = len(self.columns)
+        return {"reliability": (nc,), "goal_vectors": (nc, 2), "t_ret": (nc,)}
 
     def recordables(self) -> dict[str, np.ndarray]:
         """``mode`` (0 none, 1 vector, 2 memory, 3 search) and the decoded ``position``."""
@@ -336,7 +394,8 @@ class Contextual(Module):
         """Channel labels and hues, and the axes of the ``answer`` grid."""
         nc = self.params.channels
         return {
-            "landmark_ids": list(self.labels),
+            "landmark_ids": list(self.column_ids),
+            "landmark_channels": list(self.columns),
             "channel_hue_deg": [360.0 * k / nc for k in range(nc)],
             "answer_angles_deg": np.rad2deg(self.grid.gamma).tolist(),
             "answer_distances": self.grid.psi.tolist(),
@@ -344,7 +403,8 @@ class Contextual(Module):
 
     def dataset_attrs(self) -> dict[str, dict[str, Any]]:
         """Name the columns of the per-episode ``reliability`` dataset (normative attr)."""
-        return {"reliability": {"landmark_ids": list(self.labels)}}
+        ids = {"landmark_ids": list(self.column_ids)}
+        return {"reliability": ids, "goal_vectors": ids, "t_ret": ids}
 
     def step(self, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
         """Handle one tick: encounters, missing check, search, feeder contact; write outputs."""
@@ -408,7 +468,19 @@ class Contextual(Module):
         if feeder and not self._prev_feeder:
             self._store_run(hda_local, pos, tick)
         self._prev_feeder = feeder
+        if self._sigma > 0.0:
+            self._step_noise()
         self._write(outputs)
+
+    def _step_noise(self) -> None:
+        """One exact OU step of the heading noise n (see :class:`RouteNoiseParams`)."""
+        if self._noise_i == _NOISE_BLOCK:
+            self._noise = self._noise_rng.standard_normal(_NOISE_BLOCK)
+            self._noise_i = 0
+        a = math.exp(-self.ctx.dt / self.params.route_noise.tau)
+        self._heading_noise = (self._heading_noise * a
+                               + self._sigma * math.sqrt(1.0 - a * a) * self._noise[self._noise_i])
+        self._noise_i += 1
 
     # ------------------------------------------------------------------ events
 
@@ -475,10 +547,16 @@ class Contextual(Module):
         mem = (self._target - (pos - self._origin)) if mem_on else None
         g_goal = self.memory.feeder_vector()
         search_on = self.search.active
+        vec = g_goal - pos if g_goal is not None else None
+        if self._heading_noise != 0.0:  # route noise turns the commanded headings (§1.6)
+            c, s_ = math.cos(self._heading_noise), math.sin(self._heading_noise)
+            rot = np.array([[c, -s_], [s_, c]])
+            mem = rot @ mem if mem_on else mem
+            vec = rot @ vec if vec is not None else vec
         vals = {
             "memory_target": vector_code(mem, nh) if mem_on else zero,
             "memory_on": float(mem_on),
-            "vector_target": vector_code(g_goal - pos, nh) if g_goal is not None else zero,
+            "vector_target": vector_code(vec, nh) if vec is not None else zero,
             "vector_on": float(g_goal is not None),
             "search_target": vector_code(self._search_cmd_target, nh) if search_on else zero,
             "search_on": float(search_on),
@@ -506,6 +584,9 @@ class Contextual(Module):
             "search_target": self._search_cmd_target.copy(),
             "anchors_emitted": self._anchors_emitted, "search_t0": self._search_t0,
             "mode": self.mode.copy(), "position": self.position.copy(),
+            "noise_rng": self._noise_rng.bit_generator.state, "noise": self._noise.copy(),
+            "noise_i": self._noise_i, "heading_noise": self._heading_noise,
+            "sigma": self._sigma,
         }
         return {"memory": self.memory.state(), "search": self.search.state(), "own": own}
 
@@ -529,3 +610,8 @@ class Contextual(Module):
         self._search_t0 = int(o["search_t0"])
         self.mode[:] = o["mode"]
         self.position[:] = o["position"]
+        self._noise_rng.bit_generator.state = o["noise_rng"]
+        self._noise = np.array(o["noise"])
+        self._noise_i = int(o["noise_i"])
+        self._heading_noise = float(o["heading_noise"])
+        self._sigma = float(o["sigma"])

@@ -806,23 +806,33 @@ class ContextualMemory:
                 nxt_id, nxt_pos = seq.segments[k].identity, seq.segments[k].P.copy()
         return _replace(ans, next_identity=nxt_id, next_position=nxt_pos)
 
+    def goal_vectors(self) -> dict[int, np.ndarray]:
+        """Return L → feeder, G_goal − P_L, per identity, on the most recent goal sequence with L.
+
+        This is the memory half of the §4.1 readout (F1: P_L is the perceived landmark).
+        """
+        out: dict[int, np.ndarray] = {}
+        for seq in reversed(self.ltm):
+            if not seq.segments[-1].is_goal:
+                continue
+            g = seq.segments[-1].G
+            for s in reversed(seq.segments[:-1]):
+                if s.identity not in out:
+                    out[s.identity] = g - s.P
+        return out
+
     def landmark_components(self, positions: dict[int, Any]) -> list[Component]:
         r"""Readout of §4.1: one component per landmark, V_L = x_L + (G_goal − P_L).
 
         ``positions`` maps identities to their current nest→L vectors; G_goal − P_L is taken on
-        the most recent sequence containing L; weight t_ret,L/Σ t_ret, variances f(r_L).
+        the most recent sequence containing L (:meth:`goal_vectors`); weight t_ret,L/Σ t_ret,
+        variances f(r_L).
         """
-        vecs, rs, ts, ids = [], [], [], []
-        for ident, x in positions.items():
-            for seq in reversed(self.ltm):
-                js = [j for j, s in enumerate(seq.segments) if s.identity == ident]
-                if js and seq.segments[-1].is_goal:
-                    s = seq.segments[js[-1]]
-                    vecs.append(np.asarray(x, dtype=float) + seq.segments[-1].G - s.P)
-                    rs.append(self.reliability(ident))
-                    ts.append(self.t_ret.get(ident, seq.acq_run))
-                    ids.append(ident)
-                    break
+        goal = self.goal_vectors()
+        ids = [i for i in positions if i in goal]
+        vecs = [np.asarray(positions[i], dtype=float) + goal[i] for i in ids]
+        rs = [self.reliability(i) for i in ids]
+        ts = [self.t_ret[i] for i in ids]
         return components_from(vecs, rs, ts, self.p, uid=ids)
 
     # ---------------------------------------------------------------- checkpoints

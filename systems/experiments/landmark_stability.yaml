@@ -2,23 +2,24 @@
 #
 # The full SyntheticAnt (body, reactive, adaptive, PI) plus the contextual layer, in arena A
 # (3 x 3 m, nest (0.4, 0.5), feeder 2.5 m away at 35 deg, L1..L10 drawn from the seed
-# alongside the nest->feeder route, §10.2). Run 1 explores with an empty memory and gets
-# 3000 s (§10.1: the plain random walk needs a median ~240 s to find the odour, with a long
-# tail); from its feeder contact on the LTM holds a nest->feeder vector and later runs are
-# memory / vector guided, 300 s each. Before every run from run 2 on, L1..L9 are re-placed
-# at random (>= 0.5 m from their previous position, >= 0.2 m from everything, §4.1 step 3);
-# L10 never moves, so only L10's expectations are confirmed and its reliability r should
-# stay high while the displaced landmarks' r decays (Table I).
+# alongside the nest->feeder route, §10.2). Protocol (§4.1):
+#   runs 1..10   training, no manipulation, route noise sigma = 50 deg (§10.2). Run 1 explores
+#                with an empty memory and gets 3000 s (§10.1); later runs 300 s.
+#   runs 11..20  test runs: before each, L1..L9 are re-placed at random (>= 0.5 m from their
+#                previous position, >= 0.2 m from everything); L10 never moves. Route noise
+#                10 deg, the full model active (memory, eq. 12, Lévy searches, LTM writing).
+# Readouts A / B / C (Table I, Fig. 6) are taken from the per-episode datasets at the end of
+# runs 10, 15 and 20: /modules/contextual/reliability, t_ret and goal_vectors (columns
+# L1..L10, attr landmark_ids) with the landmark positions /modules/arena/landmarks.
 #
 #   neurosim run systems/experiments/landmark_stability.yaml --seed 3 -o /tmp/ls_3.h5
 #
-# Read out r per landmark: /modules/contextual/reliability (episodes x 24 hue channels, attr
-# landmark_ids = channel labels hue_000 .. hue_345) with the arena's landmark_hue_deg (attr
-# of /modules/arena) to map each landmark to its nearest hue channel.
-#
-# Deviations from §4.1, on purpose: there is no separate training block (runs 2..30 are all
-# test runs with displacement) and no Ornstein-Uhlenbeck route noise (the model has none;
-# exploration is the reactive layer's random walk). Reported figures need >= 40 seeds (§10.3).
+# The §4.1 precondition (all 10 landmarks met in training, else up to 20 training runs) is
+# handled by tools/reproduce_paper.py (synthant.paper.landmark_stability), which runs the
+# training in legs and moves the test phase with
+#   --set processes.arena.module.params.manipulations.0.from_run=N+1
+#   --set processes.contextual.module.params.route_noise.training_runs=N
+# Reported figures need >= 40 seeds (§10.3).
 neurosim: 1
 name: landmark_stability
 dt: 0.0333333333333
@@ -27,18 +28,25 @@ include:
   - ../synthant.yaml
   - ../synthant/contextual.yaml
 episodes:
-  count: 30
+  count: 20
   first_timeout: 90000      # run 1: 3000 s (§10.1)
-  timeout: 9000             # runs 2..30: 300 s (§1.1)
+  timeout: 9000             # runs 2..20: 300 s (§1.1)
 processes:
   arena:
     module:
       params:
         arena: {kind: A}
         manipulations:
-          # from run 2 on, before every run: L1..L9 to random free places, L10 stays
-          - {from_run: 2, displace: [L1, L2, L3, L4, L5, L6, L7, L8, L9],
+          # test runs: before every run from run 11 on, L1..L9 to random free places
+          - {from_run: 11, displace: [L1, L2, L3, L4, L5, L6, L7, L8, L9],
              min_shift: 0.5, clearance: 0.2}
+  contextual:
+    module:
+      params:
+        route_noise: {training_runs: 10, training_sigma_deg: 50.0}
+        # the arena's default hues, (j + 1/2) 36 deg: names for the recorded columns
+        landmarks: {L1: 18, L2: 54, L3: 90, L4: 126, L5: 162, L6: 198, L7: 234, L8: 270,
+                    L9: 306, L10: 342}
 record:
   every: 1
   # per tick only small groups: the behaviour gates and the motor. The big channel groups

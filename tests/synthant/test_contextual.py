@@ -51,6 +51,7 @@ class Driver:
     """Steps the module with hand-made inputs, one tick per call."""
 
     def __init__(self, seed=0, **params):
+        params.setdefault("route_noise", {"sigma_deg": 0.0})  # exact targets unless asked
         self.ctx = ModuleContext(name="contextual", dt=DT, rng=np.random.default_rng(seed))
         self.mod = Contextual(ContextualParams(**params), self.ctx)
         self.out = {k: np.zeros(p.size) for k, p in self.mod.outputs.items()}
@@ -273,10 +274,16 @@ def test_missing_landmark_fires_once_and_not_under_odour():
 
 def test_reliability_per_episode_with_nan_for_unseen():
     d = Driver()
-    assert d.mod.episode_recordables() == {"reliability": (NC,)}
-    row = d.first_run()["reliability"]
+    assert d.mod.episode_recordables() == {"reliability": (NC,), "goal_vectors": (NC, 2),
+                                           "t_ret": (NC,)}
+    first = d.first_run()
+    row = first["reliability"]
     assert row.shape == (NC,)
     assert row[LM] == 1.0 and np.isnan(np.delete(row, LM)).all()
+    # the §4.1 readout: L -> feeder = G_goal - P_L = (2, 1) - (1, 0.3), last seen in run 1
+    np.testing.assert_allclose(first["goal_vectors"][LM], [1.0, 0.7], atol=1e-9)
+    assert np.isnan(np.delete(first["goal_vectors"], LM, axis=0)).all()
+    assert first["t_ret"][LM] == 1.0 and np.isnan(np.delete(first["t_ret"], LM)).all()
     d.start()
     d.step((1.0, 0.0), math.pi / 2, LM, 0.8, 0.0)
     row = d.end("timeout")["reliability"]
@@ -300,8 +307,32 @@ def _trajectory(d, ticks):
     return np.array(rows)
 
 
+def test_route_noise_is_an_ou_process_on_the_commanded_heading():
+    tau, sigma = 3.0, 20.0
+    d = Driver(route_noise={"sigma_deg": sigma, "tau": tau, "training_sigma_deg": 50.0,
+                            "training_runs": 1})
+    d.first_run()
+    assert d.mod._sigma == pytest.approx(math.radians(50.0))  # run 1: a training run
+    d.start()
+    assert d.mod._sigma == pytest.approx(math.radians(sigma))
+    n = []
+    for _ in range(30000):
+        out = d.step((0.0, 0.0))
+        n.append(d.mod._heading_noise)
+        # the vector target (2, 1) turned by n, its length kept
+        v = dec(out["vector_target"])
+        assert np.linalg.norm(v) == pytest.approx(math.sqrt(5.0), rel=1e-9)
+        assert math.atan2(v[1], v[0]) == pytest.approx(math.atan2(1, 2) + n[-1], abs=1e-9)
+    n = np.array(n[1000:])
+    # stationary s.d. sigma; lag-1 autocorrelation e^(-dt/tau); 27000 correlated samples
+    # (~ 300 independent ones) give the s.d. to ~ 5 %
+    assert np.std(n) == pytest.approx(math.radians(sigma), rel=0.15)
+    rho = np.corrcoef(n[:-1], n[1:])[0, 1]
+    assert rho == pytest.approx(math.exp(-DT / tau), abs=2e-3)
+
+
 def test_checkpoint_continues_bit_identically():
-    d = Driver(memory=MemoryParams(**{"lambda": 8.0}))
+    d = Driver(memory=MemoryParams(**{"lambda": 8.0}), route_noise={"sigma_deg": 10.0})
     d.first_run()
     d.start()
     d.step((1.0, 0.0), math.pi / 2, LM, 0.8, 0.0)
@@ -312,7 +343,7 @@ def test_checkpoint_continues_bit_identically():
     out_snap = {k: v.copy() for k, v in d.out.items()}
     tick = d.ctx.tick
     ref = _trajectory(d, 300)
-    e = Driver(seed=99, memory=MemoryParams(**{"lambda": 8.0}))
+    e = Driver(seed=99, memory=MemoryParams(**{"lambda": 8.0}), route_noise={"sigma_deg": 10.0})
     e.episode, e.ctx.episode, e.ctx.tick = 1, 1, tick
     e.mod.set_state(pickle.loads(snap))
     e.out = out_snap
@@ -383,3 +414,14 @@ def test_builds_in_a_yaml_system_with_checked_port_sizes():
     assert mod.recordables()["mode"][0] == 0.0
     with pytest.raises(BuildError, match="bearing"):
         build(neurosim.loads(SYSTEM.format(dt=DT, sectors=35)))
+
+
+def test_named_landmarks_are_the_recorded_columns():
+    d = Driver(landmarks={"A": 18.0, "B": 15.0 * LM})
+    assert d.mod.episode_recordables()["reliability"] == (2,)
+    assert d.mod.dataset_attrs()["reliability"] == {"landmark_ids": ["A", "B"]}
+    row = d.first_run()["reliability"]
+    assert np.isnan(row[0]) and row[1] == 1.0  # A (channel 1) never met, B is channel LM
+    assert d.events("encounter")[0]["label"] == "B"
+    with pytest.raises(ValueError, match="share an identity channel"):
+        Driver(landmarks={"A": 15.0, "B": 17.0})

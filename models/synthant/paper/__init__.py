@@ -1,5 +1,6 @@
-"""Reproduction of the paper's three experiments (spec §4, §10): per-seed runs, metrics,
-acceptance criteria and figures.
+"""Reproduction of the paper's three experiments (spec §4, §10).
+
+Per-seed runs, metrics, acceptance criteria and figures.
 
 One module per experiment, each with the same three functions:
 

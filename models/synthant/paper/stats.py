@@ -16,7 +16,7 @@ SEED_SHARE = 0.8
 
 
 def _num(x: float) -> float | None:
-    """A JSON-safe float (NaN and inf become ``None``)."""
+    """Return a JSON-safe float (NaN and inf become ``None``)."""
     x = float(x)
     return x if math.isfinite(x) else None
 
@@ -56,12 +56,12 @@ def criterion(values: Sequence[float], test: Callable[[float], bool], what: str,
 
 
 def report(what: str, value: Any, holds: bool | None, **extra: Any) -> dict[str, Any]:
-    """A criterion record computed another way (a test over pooled data, or reported only)."""
+    """Make a criterion record computed another way (a test over pooled data, or reported only)."""
     return {"what": what, "value": value, "holds": holds, **extra}
 
 
 def skewness(x) -> float:
-    """Population skewness g1 = m3 / m2^(3/2) (spec §4.1); 0 for a constant sample."""
+    """Return the population skewness g1 = m3 / m2^(3/2) (spec §4.1); 0 for a constant sample."""
     x = np.asarray(x, dtype=float).ravel()
     d = x - x.mean()
     m2 = float(np.mean(d * d))
