@@ -214,10 +214,25 @@ class ArenaCLayout(_ArenaBase):
     min_separation, min_goal_distance : float
         Centre distances between landmarks (0.25 m) and to nest/feeder (0.3 m) [DEFAULT].
     obstacle_clearance, wall_clearance : float
-        Rim-to-surface gaps to blocks (0.1 m) and walls (0.05 m) [DEFAULT].
+        Rim-to-surface gaps to blocks (0.25 m) and walls (0.05 m) [DEFAULT]. A gap between a
+        landmark and a block narrower than the robot's width plus the avoidance trigger on
+        both sides (0.07 + 2 x 0.08 = 0.23 m) is a channel the robot can enter but not cross
+        without AVOID firing on both sides; next to the route (the block tips are 0.15 m from
+        it) such channels trapped memory-guided runs for minutes (the target lies behind the
+        block). Measured with manipulation.yaml: with 0.1 m, 8 of the 96 runs 2-25 of seeds
+        1-4 spent >= 50 % of their time in AVOID (up to 0.71, several minutes); with 0.25 m,
+        none of the 48 runs 2-25 of seeds 1 and 3 (the worst two; at most 0.28).
     hues_deg : tuple of float, optional
         One per landmark, in the order of :func:`layout_names` (route order from the nest:
         the first group, the middle pair, then the other groups: N1-N3, M1, M2, F1-F3).
+    hue_channel_deg : float
+        Default hues (evenly spaced, ``(j + 1/2) 360 / L``) are moved to the nearest multiple
+        of this, the centres of the adaptive layer's hue channels (15 deg: 24 channels;
+        0 keeps them as they are) [DEFAULT]. With 8 landmarks the unsnapped hues 22.5, 67.5,
+        ... deg lie exactly on channel boundaries, where the identity is either of two
+        channels pass by pass (adaptive.yaml), so one landmark became two identities and
+        each pass counted the other one as missing. Snapped: 30, 75, ..., 345 deg, still
+        45 deg (3 channels) apart and never 0.
     seed, max_tries : ...
         As for arena A.
     """
@@ -241,9 +256,10 @@ class ArenaCLayout(_ArenaBase):
     line_clearance: NonNegativeFloat = 0.12
     min_separation: NonNegativeFloat = 0.25
     min_goal_distance: NonNegativeFloat = 0.3
-    obstacle_clearance: NonNegativeFloat = 0.1
+    obstacle_clearance: NonNegativeFloat = 0.25
     wall_clearance: NonNegativeFloat = 0.05
     hues_deg: tuple[float, ...] | None = None
+    hue_channel_deg: NonNegativeFloat = 15.0
     seed: int | None = None
     max_tries: int = Field(default=100_000, ge=1)
 
@@ -254,6 +270,11 @@ class ArenaCLayout(_ArenaBase):
         names = layout_names(self)
         _unique(names)
         _check_hues(self.hues_deg, names)
+        if self.hues_deg is None:
+            hues = snapped_hues(len(names), self.hue_channel_deg)
+            if len(np.unique(np.round(hues, 9))) < len(hues):
+                raise ValueError(f"{len(names)} landmarks do not get distinct hues on a "
+                                 f"{self.hue_channel_deg} deg grid; give hues_deg")
         return self
 
 
@@ -414,9 +435,25 @@ def default_hues(n: int) -> np.ndarray:
     return (np.arange(n) + 0.5) * (2.0 * np.pi / max(n, 1))
 
 
-def _hues(hues_deg, n: int) -> np.ndarray:
+def snapped_hues(n: int, step_deg: float) -> np.ndarray:
+    """Default hues moved to the nearest multiple of ``step_deg`` (0: unchanged), in rad.
+
+    Halves round up (``floor(x + 1/2)``), so the result does not depend on numpy's
+    round-half-to-even; a hue that would land on 0 moves one step up (0 means "no landmark"
+    in the camera's hue image).
+    """
+    h = default_hues(n)
+    if step_deg <= 0:
+        return h
+    step = math.radians(step_deg)
+    k = np.floor(h / step + 0.5)
+    k = np.where(np.mod(k * step, 2.0 * np.pi) < 1e-12, k + 1, k)
+    return np.mod(k * step, 2.0 * np.pi)
+
+
+def _hues(hues_deg, n: int, step_deg: float = 0.0) -> np.ndarray:
     if hues_deg is None:
-        return default_hues(n)
+        return snapped_hues(n, step_deg)
     return np.mod(np.deg2rad(np.asarray(hues_deg, dtype=float)), 2.0 * np.pi)
 
 
@@ -586,7 +623,8 @@ def arena_c(p: ArenaCLayout, rng: np.random.Generator) -> Layout:
         width=p.width, height=p.height, nest=nest, nest_radius=p.nest_radius,
         feeder=feeder, feeder_radius=p.feeder_radius, names=names,
         positions=np.array([positions[k] for k in names], dtype=float).reshape(n, 2),
-        radii=np.full(n, R), hues=_hues(p.hues_deg, n), obstacles=obstacles,
+        radii=np.full(n, R), hues=_hues(p.hues_deg, n, p.hue_channel_deg),
+        obstacles=obstacles,
     )
 
 
