@@ -56,6 +56,9 @@ class Simulator:
         self.episodes: list[tuple[int, int, int, str]] = []
         self.recorder = None
         self._started = False
+        # False after the last episode ended: a continued run (a restore with more episodes)
+        # starts the next episode first, as _end_episode would have
+        self._open = True
         self.cycle = schedule_cycle(built)
         self.group_ops = [integrate_batch(b) for b in built.batches]
         due = [[b for b in built.batches if k % b.every == b.offset] for k in range(self.cycle)]
@@ -105,6 +108,17 @@ class Simulator:
                 bm.module.init(bm.outputs)
                 bm.ctx.tick, bm.ctx.episode = self.tick, self.episode
                 bm.module.on_episode_start(self.episode)
+        elif not self._open and (self.episode_count is None
+                                 or self.episode < self.episode_count):
+            self._begin_episode()
+
+    def _begin_episode(self) -> None:
+        """Reset the episode state and tell the modules that episode ``self.episode`` starts."""
+        self._open = True
+        self.reset_episode_state()
+        for bm in self.built.modules.values():
+            bm.ctx.tick, bm.ctx.episode = self.tick, self.episode
+            bm.module.on_episode_start(self.episode)
 
     def run(self, ticks: int | None = None, recorder=None,
             progress: Callable[[int], None] | None = None) -> str:
@@ -211,11 +225,9 @@ class Simulator:
         self.episode += 1
         self.episode_start = self.tick
         if self.episode_count is not None and self.episode >= self.episode_count:
+            self._open = False
             return True
-        self.reset_episode_state()
-        for bm in self.built.modules.values():
-            bm.ctx.tick, bm.ctx.episode = self.tick, self.episode
-            bm.module.on_episode_start(self.episode)
+        self._begin_episode()
         return False
 
     def reset_episode_state(self) -> None:
@@ -255,7 +267,7 @@ class Simulator:
             "version": CHECKPOINT_VERSION,
             "system": self.spec.name,
             "tick": self.tick, "episode": self.episode, "episode_start": self.episode_start,
-            "episodes": list(self.episodes), "started": self._started,
+            "episodes": list(self.episodes), "started": self._started, "open": self._open,
             "layout": b.layout,
             "pool": b.pool.copy(),
             "rings": b.rings.copy(),
@@ -282,6 +294,7 @@ class Simulator:
         self.tick, self.episode = st["tick"], st["episode"]
         self.episode_start, self.episodes = st["episode_start"], list(st["episodes"])
         self._started = st["started"]
+        self._open = st.get("open", True)
         np.copyto(b.pool, st["pool"])
         np.copyto(b.rings, st["rings"])
         for n, s in st["group_rng"].items():

@@ -302,3 +302,20 @@ def test_module_input_with_only_inhibitory_connections_does_not_accumulate():
 stimuli:""").replace("to_tick: 0}", "to_tick: 5}")
     b = trace(sim_of(text), 5, ["b"])["b"]
     np.testing.assert_allclose(b[1:], [[2, 6]] * 4)
+
+
+def test_a_run_stopped_after_its_last_episode_continues_into_the_next(tmp_path):
+    """Branching at an episode boundary: 2 episodes, checkpoint, restore with count 4."""
+    text = EPI.replace("PERIOD", "5").replace("count: 3", "count: 4")
+    ref = sim_of(text)
+    ref.run(100)
+    first = sim_of(text.replace("count: 4", "count: 2"))
+    assert first.run(100) == "episodes"
+    first.save(tmp_path / "e2.pkl")
+    again = sim_of(text)
+    again.restore(tmp_path / "e2.pkl")
+    again.run(100)
+    assert again.episodes == ref.episodes
+    # the next episode was started (module told, episode state reset) exactly once
+    assert again.built.modules["io"].module.started[-2:] == [2, 3]
+    np.testing.assert_array_equal(again.built.pool, ref.built.pool)
