@@ -28,14 +28,9 @@
 # the receiver's params; tests/synthant/test_paper_confidence.py checks that the branch uses
 # the new θ and that two branches with the same θ are bit-identical).
 #
-# CAVEAT (neurosim/simulator.py, reported): a checkpoint written when the last episode of
-# `episodes.count` ended is restored *before* the next episode's start: the CLI then runs
-# run 22 / 23 without the episode reset (robot left at the feeder, no manipulation applied,
-# memory still in the previous run). Until the simulator starts a pending episode on restore,
-# use the in-process runner, which does that step itself:
+# The same legs in-process, with the extraction, criteria and Fig. 7:
 #
-#   python -c "from synthant.paper import confidence_recovery as b; \
-#              print(b.run_seed(3, '/tmp/b_3'))"
+#   python -m synthant.paper.confidence_recovery 1 2 3 -o /tmp/b     # seeds 1-3
 #
 # Per condition it records con(t) from the search's onset for 120 s (the `confidence` group
 # while `search_on` is 1, then the value the search ended with) and T_ε, the time from the

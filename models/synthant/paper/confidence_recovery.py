@@ -2,8 +2,8 @@ r"""Experiment (b): confidence recovery versus search intensity θ (spec §4.2, 
 
 Protocol per seed (``systems/experiments/confidence_recovery.yaml``, arena C of experiment (c)):
 
-1. runs 1-21 unmanipulated → state S21 (taken with run 22 already begun, see below);
-2. run 22 (M1, M2 removed; default θ) → state S22 (run 23, the pair restored, begun);
+1. runs 1-21 unmanipulated → state S21;
+2. run 22 (M1, M2 removed; default θ) → state S22;
 3. for each reading of θ (``dwell``: §3.1, θ the dwell time per anchor; ``reach``: our
    proposal, θ sets the anchor's step back towards the nest per fixed 8 s window, see
    :mod:`synthant.levy`) and each θ ∈ {4, 8, 16} s (``theta_fixed``: every search of the run
@@ -28,13 +28,6 @@ Decisions
 * **No search** (the run never started one for the middle pair, e.g. it reached the feeder
   first, or another search was running): the condition has no curve and T_ε = NaN; such runs
   are excluded from b1's share and counted (``n_no_search``).
-* **Episode-boundary states.** ``neurosim run --checkpoint`` writes its state after the last
-  episode of ``episodes.count`` ended, before the next one begins, and ``--restore`` does not
-  begin it (neurosim/simulator.py: the next run would start at the feeder, without the
-  episode reset, the manipulation and the memory's new run). Here the runner begins the next
-  episode itself (:func:`begin_next_episode`, the steps of the simulator's episode end) before
-  saving, so the saved states continue correctly, from here or from the CLI. Events the modules
-  emit at that start (the arena's ``manipulation`` events) are not in any trace.
 """
 
 from __future__ import annotations
@@ -51,7 +44,8 @@ import numpy as np
 from .stats import criterion, report
 
 #: the system file of experiment (b)
-SYSTEM = Path(__file__).resolve().parents[3] / "systems" / "experiments" / "confidence_recovery.yaml"
+SYSTEM = (Path(__file__).resolve().parents[3] / "systems" / "experiments"
+          / "confidence_recovery.yaml")
 #: dotted key of the search parameters (``--set`` prefix)
 SEARCH_KEY = "processes.contextual.module.params.search"
 THETAS = (4.0, 8.0, 16.0)
@@ -123,25 +117,9 @@ def condition_key(case: str, reading: str, theta: float) -> str:
 # --------------------------------------------------------------------------- running
 
 
-def begin_next_episode(sim) -> None:
-    """Begin the episode after the last one of ``episodes.count`` ended.
-
-    What :meth:`neurosim.simulator.Simulator._end_episode` does when more episodes follow:
-    reset the groups and connections marked ``reset: episode`` and call every module's
-    ``on_episode_start``. A no-op unless ``sim`` stopped at an episode boundary.
-    """
-    if sim.tick != sim.episode_start or len(sim.episodes) != sim.episode:
-        return
-    sim.reset_episode_state()
-    for bm in sim.built.modules.values():
-        bm.ctx.tick, bm.ctx.episode = sim.tick, sim.episode
-        bm.module.on_episode_start(sim.episode)
-        bm.ctx.events.clear()  # no recorder here: see the module notes
-
-
 def run_leg(seed: int, overrides: list[str], out: Path | None, *, restore: Path | None = None,
             checkpoint: Path | None = None):
-    """Run one leg in-process, as ``neurosim run`` does; save the state with the next run begun.
+    """Run one leg in-process, as ``neurosim run`` does (the spec loader, then the runner).
 
     Parameters
     ----------
@@ -152,7 +130,9 @@ def run_leg(seed: int, overrides: list[str], out: Path | None, *, restore: Path 
     out : Path, optional
         Trace file.
     restore, checkpoint : Path, optional
-        State to continue from; where to save the final state (see :func:`begin_next_episode`).
+        State to continue from; where to save the final state. A state saved when the last
+        episode of ``episodes.count`` ended continues with the next episode's start (episode
+        reset, ``on_episode_start``: the arena's manipulation, the memory's new run).
 
     Returns
     -------
@@ -162,11 +142,7 @@ def run_leg(seed: int, overrides: list[str], out: Path | None, *, restore: Path 
     from neurosim.runner import run
 
     spec = neurosim.load(SYSTEM, overrides, seed=seed)
-    sim = run(spec, out, restore=restore)
-    if checkpoint is not None:
-        begin_next_episode(sim)
-        sim.save(checkpoint)
-    return sim
+    return run(spec, out, restore=restore, checkpoint=checkpoint)
 
 
 def run_seed(seed: int, outdir: str | Path, quick: bool = False) -> dict[str, Any]:
