@@ -62,7 +62,8 @@ readout). Trace attributes: ``landmark_ids`` (the column names), ``landmark_chan
 
 Events (payload keys in brackets):
 
-* ``encounter`` (id, label, d, r_before, r_after, x, y = p_obs, stored, new, geometry);
+* ``encounter`` (id, label, d, r_before, r_after, x, y = p_obs, stored, new);
+* ``glimpse`` (id, label): an encounter edge without range and bearing, not used;
 * ``violation`` (id, label, cause = ``displaced`` | ``low_confidence``, d, r_before, r_after);
 * ``missing`` (id, label, r_before, r_after, x, y = p_exp);
 * ``search``: phase ``start`` (cause = the search kind, theta, con, landmark, x, y = m) and
@@ -75,10 +76,12 @@ Decisions (spec §10 asks for them to be explicit)
 * **Encounter geometry waits for the bearing.** In adaptive.yaml ``bearing`` follows
   ``encounter_id`` by about 3 ticks. An edge is taken at once if its bearing and size are
   already there, else at the first tick they are (while the id stays on), at most
-  ``geometry_wait`` ticks later; then missing pieces default to straight ahead (β = 0) and
-  ρ = r_det (event field ``geometry = "partial"``). B (``hda_local``) and G (position) are
-  snapshots at the edge, before the network's encounter-onset reset of ``hda_local``; p_obs
-  uses the pose of the tick the geometry is read.
+  ``geometry_wait`` ticks later. An edge whose geometry never arrives (the identity flickers
+  on for a tick or two at the edge of the detection range) is only a ``glimpse`` event: with
+  no range or bearing there is no perceived position, and a guess (r_det straight ahead) made
+  12 of 14 such encounters false violations of unmoved landmarks in experiment (a). B
+  (``hda_local``) and G (position) are snapshots at the edge, before the network's
+  encounter-onset reset of ``hda_local``; p_obs uses the pose of the tick the geometry is read.
 * **Features** are the identity's one-hot vector (``features = "one_hot"``; a neighbour's
   match is 1 − 2/channels = 0.917 < θ_sel) or the ``encounter_id`` vector clipped to [0, 1].
 * **Memory target.** A recall (after every encounter with a non-empty recall) fixes the
@@ -441,8 +444,10 @@ class Contextual(Module):
                 self._pending[k] = (waited + 1, b_snap, g_snap)
                 continue
             del self._pending[k]
-            res, p_obs = self._encounter(k, enc, rho, beta, pos, heading, b_snap, g_snap, tick,
-                                         complete)
+            if not complete:
+                self.ctx.emit("glimpse", id=k, label=self.labels[k])
+                continue
+            res, p_obs = self._encounter(k, enc, rho, beta, pos, heading, b_snap, g_snap, tick)
             rs.append(res.r_after)
             ids.append(k)
             started_now |= self._maybe_search(k, res, pos)
@@ -484,18 +489,16 @@ class Contextual(Module):
 
     # ------------------------------------------------------------------ events
 
-    def _encounter(self, k, enc, rho, beta, pos, heading, b_snap, g_snap, tick, complete):
+    def _encounter(self, k, enc, rho, beta, pos, heading, b_snap, g_snap, tick):
         """One encounter event: p_obs, eq. 12, STM, recall and the memory answer."""
         p = self.params
-        rho = p.memory.r_det if rho is None else rho
-        ang = heading + (0.0 if beta is None else beta)
+        ang = heading + beta
         p_obs = pos + rho * np.array([math.cos(ang), math.sin(ang)])
         e = self._features(k, enc)
         res = self.memory.on_encounter(k, e, p_obs, b_snap, g_snap, tick)
         self.ctx.emit("encounter", id=k, label=self.labels[k], d=res.d, r_before=res.r_before,
                       r_after=res.r_after, x=float(p_obs[0]), y=float(p_obs[1]),
-                      stored=res.stored, new=res.new_identity,
-                      geometry="full" if complete else "partial")
+                      stored=res.stored, new=res.new_identity)
         if res.violation or res.low_confidence:
             self.ctx.emit("violation", id=k, label=self.labels[k],
                           cause="low_confidence" if res.low_confidence else "displaced",

@@ -147,7 +147,13 @@ class ArenaALayout(_ArenaBase):
     names : tuple of str
         Landmark names, ``L1 .. L10`` (``L10`` is the one the experiment keeps stable).
     hues_deg : tuple of float, optional
-        One hue per landmark; default evenly spaced, ``(j + 1/2) * 360 / L``.
+        One hue per landmark; default evenly spaced, ``(j + 1/2) * 360 / L``, snapped to
+        ``hue_channel_deg``.
+    hue_channel_deg : float
+        As for arena C: default hues move to the nearest hue-channel centre (15 deg). The
+        unsnapped 126, 234 and 306 deg of L4, L7, L9 lie 1.5 deg from a channel boundary
+        (3 deg hue noise), so each could be either of two identities pass by pass. Snapped:
+        15, 60, 90, 120, 165, 195, 240, 270, 300, 345 deg, >= 30 deg (2 channels) apart.
     band : float
         Maximum distance of a landmark centre from the nest-feeder line (0.8 m; §10.2 reports
         0.6 m as an alternative). The projection onto the route lies within [0, 1].
@@ -170,6 +176,7 @@ class ArenaALayout(_ArenaBase):
     feeder_angle_deg: float = 35.0
     names: tuple[str, ...] = tuple(f"L{i}" for i in range(1, 11))
     hues_deg: tuple[float, ...] | None = None
+    hue_channel_deg: NonNegativeFloat = 15.0
     band: PositiveFloat = 0.8
     min_separation: NonNegativeFloat = 0.35
     min_goal_distance: NonNegativeFloat = 0.3
@@ -551,7 +558,7 @@ def arena_a(p: ArenaALayout, rng: np.random.Generator) -> Layout:
         width=p.width, height=p.height, nest=nest, nest_radius=p.nest_radius,
         feeder=feeder, feeder_radius=p.feeder_radius, names=list(p.names),
         positions=np.array(placed, dtype=float).reshape(n, 2), radii=np.full(n, R),
-        hues=_hues(p.hues_deg, n), obstacles=[],
+        hues=_hues(p.hues_deg, n, p.hue_channel_deg), obstacles=[],
     )
 
 

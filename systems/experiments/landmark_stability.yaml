@@ -44,9 +44,10 @@ processes:
     module:
       params:
         route_noise: {training_runs: 10, training_sigma_deg: 50.0}
-        # the arena's default hues, (j + 1/2) 36 deg: names for the recorded columns
-        landmarks: {L1: 18, L2: 54, L3: 90, L4: 126, L5: 162, L6: 198, L7: 234, L8: 270,
-                    L9: 306, L10: 342}
+        # the arena's default hues ((j + 1/2) 36 deg snapped to the 15 deg hue channels):
+        # names for the recorded columns
+        landmarks: {L1: 15, L2: 60, L3: 90, L4: 120, L5: 165, L6: 195, L7: 240, L8: 270,
+                    L9: 300, L10: 345}
 record:
   every: 1
   # per tick only small groups: the behaviour gates and the motor. The big channel groups

@@ -120,7 +120,7 @@ def test_p_obs_is_the_geometry():
     ang = heading + math.radians(beta)
     expected = pos + rho * np.array([math.cos(ang), math.sin(ang)])
     assert [ev["x"], ev["y"]] == pytest.approx(expected.tolist(), abs=1e-9)
-    assert ev["id"] == LM and ev["new"] and ev["stored"] and ev["geometry"] == "full"
+    assert ev["id"] == LM and ev["new"] and ev["stored"]
     np.testing.assert_allclose(d.mod.memory.stm[-1].P, expected, atol=1e-9)
     np.testing.assert_allclose(d.mod.memory.stm[-1].G, pos, atol=1e-9)
 
@@ -165,21 +165,24 @@ def test_encounter_waits_for_its_bearing_with_edge_snapshots():
     assert d.events("encounter") == []
     d.step((1.1, 0.0), 0.0, LM, 0.3, 0.0, local=(0.0, 0.0))
     (ev,) = d.events("encounter")
-    assert ev["geometry"] == "full"
     assert [ev["x"], ev["y"]] == pytest.approx([1.4, 0.0])  # pose of the geometry tick
     seg = d.mod.memory.stm[-1]
     np.testing.assert_allclose(decode_hda(seg.B), [0.4, 0.1], atol=1e-12)
     np.testing.assert_allclose(seg.G, [1.0, 0.0], atol=1e-12)
 
 
-def test_encounter_without_geometry_falls_back_after_the_wait():
+def test_encounter_without_geometry_is_only_a_glimpse():
     d = Driver(geometry_wait=2)
     d.start()
     for _ in range(4):
         d.step((1.0, 0.0), 0.0, LM)
-    (ev,) = d.events("encounter")
-    assert ev["geometry"] == "partial"
-    assert [ev["x"], ev["y"]] == pytest.approx([1.3, 0.0])  # rho = r_det straight ahead
+    assert d.events("encounter") == [] and d.events("glimpse") == [{"id": LM, "label":
+                                                                   "hue_045"}]
+    assert d.mod.memory.r == {} and len(d.mod.memory.stm) == 0
+    d.step((1.0, 0.0))  # a flicker: on for one tick, off before the geometry arrived
+    d.step((1.0, 0.0), 0.0, LM)
+    d.step((1.0, 0.0))
+    assert len(d.events("glimpse")) == 1  # rearm: still the same on-period for the module
 
 
 def test_memory_target_points_to_the_stored_goal():

@@ -19,11 +19,11 @@ def experiment(request):
 
 def test_experiment_validates_and_builds(experiment):
     spec = neurosim.load(experiment)
-    assert spec.episodes.count == 30
+    assert spec.episodes.count == 20
     assert spec.episodes.first_timeout == 90000 and spec.episodes.timeout == 9000
     arena = spec.processes["arena"].module.params
     (m,) = arena["manipulations"]
-    assert m["from_run"] == 2 and m["min_shift"] == 0.5 and m["clearance"] == 0.2
+    assert m["from_run"] == 11 and m["min_shift"] == 0.5 and m["clearance"] == 0.2
     assert list(m["displace"]) == [f"L{i}" for i in range(1, 10)]  # L10 stays
     built = build(spec)
     assert "contextual" in built.modules
@@ -43,6 +43,7 @@ def short_trace(tmp_path_factory, experiment):
                  "--set", "episodes.count=3", "--set", "episodes.timeout=4000",
                  "--set", "episodes.first_timeout=9000",
                  "--set", "processes.arena.module.params.arena.feeder_distance=1.2",
+                 "--set", "processes.arena.module.params.manipulations.0.from_run=2",
                  "--set", "seed=3"])
     assert code == 0
     return out
@@ -69,9 +70,9 @@ def test_later_runs_are_guided(short_trace):
 def test_reliability_is_recorded_per_episode(short_trace):
     with Trace(short_trace) as tr:
         rel = tr.module("contextual", "reliability")
-        assert rel.shape == (3, 24)
+        assert rel.shape == (3, 10)
         ids = list(tr.dataset_attrs("modules/contextual/reliability")["landmark_ids"])
-        assert len(ids) == 24
+        assert ids == [f"L{i}" for i in range(1, 11)]
         seen = rel[~np.isnan(rel)]
         assert seen.size and ((seen >= 0) & (seen <= 1)).all()
         assert tr.events("manipulation")  # L1..L9 displaced from run 2 on

@@ -56,8 +56,9 @@ def test_arena_a_constraints(seed):
     assert np.hypot(*(lay.positions - lay.feeder).T).min() >= p.min_goal_distance
     lo = p.landmark_radius + p.wall_clearance
     assert (lay.positions >= lo).all() and (lay.positions <= 3.0 - lo).all()
-    # distinct default hues 36 deg apart, none exactly 0
-    np.testing.assert_allclose(np.diff(np.rad2deg(lay.hues)), 36.0)
+    # distinct default hues on hue-channel centres (15 deg), >= 30 deg apart, none exactly 0
+    deg = np.rad2deg(lay.hues)
+    np.testing.assert_allclose(deg, [15, 60, 90, 120, 165, 195, 240, 270, 300, 345])
     assert lay.hues.min() > 0
 
 

@@ -63,6 +63,8 @@ def report(what: str, value: Any, holds: bool | None, **extra: Any) -> dict[str,
 def skewness(x) -> float:
     """Return the population skewness g1 = m3 / m2^(3/2) (spec §4.1); 0 for a constant sample."""
     x = np.asarray(x, dtype=float).ravel()
+    if np.all(x == x[0]):  # exactly constant (rounding would leave m2 ~ 1e-34 otherwise)
+        return 0.0
     d = x - x.mean()
     m2 = float(np.mean(d * d))
     if m2 == 0.0:
