@@ -139,7 +139,7 @@ def markdown(results: dict[str, Any]) -> str:
     """The criteria as a Markdown table."""
     lines = ["| criterion | statement | value (median) | IQR | share of seeds | holds |",
              "|---|---|---|---|---|---|"]
-    for k, res in results["experiments"].items():
+    for res in results["experiments"].values():
         for name, c in res["criteria"].items():
             iqr = c.get("iqr")
             lines.append(f"| {name} | {c['what']} | {_fmt(c['value'])} | "

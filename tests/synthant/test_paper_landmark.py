@@ -7,7 +7,6 @@ import sys
 
 import numpy as np
 import pytest
-
 from synthant.memory import AnswerGrid, MemoryParams, components_from, mixture_density
 from synthant.paper import landmark_stability as ls
 from synthant.paper.stats import criterion, skewness

@@ -145,7 +145,8 @@ def run_leg(seed: int, overrides: list[str], out: Path | None, *, restore: Path 
     return run(spec, out, restore=restore, checkpoint=checkpoint)
 
 
-def run_seed(seed: int, outdir: str | Path, quick: bool = False) -> dict[str, Any]:
+def run_seed(seed: int, outdir: str | Path, quick: bool = False, *,
+             overrides: list[str] | tuple[str, ...] = ()) -> dict[str, Any]:
     """Run experiment (b) for one seed; traces and states under ``outdir``.
 
     Parameters
@@ -156,6 +157,8 @@ def run_seed(seed: int, outdir: str | Path, quick: bool = False) -> dict[str, An
         Directory for the traces (``runs.h5``, ``run22.h5``, one per condition) and states.
     quick : bool
         The test suite's shortened protocol (:data:`QUICK`).
+    overrides : list of str
+        Extra ``--set`` overrides for every leg (a model variant; recorded in the result).
 
     Returns
     -------
@@ -168,7 +171,7 @@ def run_seed(seed: int, outdir: str | Path, quick: bool = False) -> dict[str, An
     p = QUICK if quick else FULL
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    base = protocol_overrides(p)
+    base = protocol_overrides(p) + list(overrides)
     s_train, s_removed = out / f"state_run{p.train_runs}.pkl", out / f"state_run{p.remove_run}.pkl"
     run_leg(seed, base + [f"episodes.count={p.train_runs}"], out / "runs.h5",
             checkpoint=s_train)
@@ -187,6 +190,7 @@ def run_seed(seed: int, outdir: str | Path, quick: bool = False) -> dict[str, An
                 rec = search_from_trace(trace, episode=count - 1, window=p.window)
                 conditions[key] = {"case": case, "reading": reading, "theta": theta, **rec}
     return {"seed": int(seed), "quick": bool(quick), "protocol": asdict(p),
+            "overrides": list(overrides),
             "curve_t": list(range(int(p.window) + 1)), "wall_s": time.perf_counter() - t_start,
             "conditions": conditions}
 
@@ -434,18 +438,20 @@ def figures(per_seed: list[dict[str, Any]], outdir: str | Path) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m synthant.paper.confidence_recovery SEED [SEED ...] -o DIR [--quick]``."""
+    """``python -m synthant.paper.confidence_recovery SEED ... -o DIR [--quick] [--set K=V]``."""
     import argparse
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("seeds", type=int, nargs="+")
     ap.add_argument("-o", "--outdir", required=True)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="extra override for every leg (a model variant)")
     a = ap.parse_args(argv)
     out = Path(a.outdir)
     per_seed = []
     for s in a.seeds:
-        r = run_seed(s, out / f"seed{s:04d}", quick=a.quick)
+        r = run_seed(s, out / f"seed{s:04d}", quick=a.quick, overrides=a.overrides)
         (out / f"seed{s:04d}" / "result.json").write_text(json.dumps(r))
         per_seed.append(r)
         print(f"seed {s}: {r['wall_s']:.1f} s", flush=True)
