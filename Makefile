@@ -5,7 +5,11 @@ BIN    := $(VENV)/bin
 SYSTEM ?= systems/synthant.yaml
 TRACE  ?= traces/$(basename $(notdir $(SYSTEM))).h5
 
-.PHONY: run test test-slow lint bench clean
+SEEDS       ?= 1:40
+EXPERIMENTS ?= a b c
+WORKERS     ?= 2
+
+.PHONY: run test test-slow lint bench reproduce clean
 
 $(BIN)/neurosim: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,8 +30,12 @@ test-slow: $(BIN)/neurosim
 lint: $(BIN)/neurosim
 	$(BIN)/ruff check neurosim models tests tools
 
+reproduce: $(BIN)/neurosim
+	$(BIN)/python tools/reproduce_paper.py --seeds $(SEEDS) --experiments $(EXPERIMENTS) \
+		--workers $(WORKERS) -o results
+
 bench: $(BIN)/neurosim
 	$(BIN)/python tools/bench_engine.py
 
 clean:
-	rm -rf $(VENV) traces .pytest_cache *.egg-info
+	rm -rf $(VENV) traces results .pytest_cache *.egg-info
