@@ -182,6 +182,11 @@ class ContextualParams(Params):
         channel, labelled ``hue_000``, ``hue_015``, ...
     route_noise : RouteNoiseParams
         Ornstein-Uhlenbeck heading noise on the memory and vector targets (spec §1.6).
+    search_steer_length : float
+        Length (m) the search target is written with (its direction is the search's). The
+        circuit turns by 2 D sin e for a target of length D, so 0.5 m gives the §1.2 primitive
+        ω = ω_max sin e for every flight. With the true remaining flight length (median
+        0.1 m, eq. 11) the robot hardly turned and a "search" drove nearly straight on.
     """
 
     memory: MemoryParams = Field(default_factory=MemoryParams)
@@ -200,6 +205,7 @@ class ContextualParams(Params):
     rearm_ticks: int = Field(10, ge=1)
     landmarks: dict[str, float] | None = None
     route_noise: RouteNoiseParams = Field(default_factory=RouteNoiseParams)
+    search_steer_length: PositiveFloat = 0.5
 
 
 def vector_code(v, n: int) -> np.ndarray:
@@ -467,7 +473,9 @@ class Contextual(Module):
             if cmd.ended is not None:
                 self._emit_search_end(cmd.ended)
             else:
-                self._search_cmd_target = np.asarray(cmd.target, dtype=float)
+                t = np.asarray(cmd.target, dtype=float)
+                n = math.hypot(t[0], t[1])
+                self._search_cmd_target = t * (p.search_steer_length / n) if n > 0 else t
 
         feeder = bool(np.ravel(inputs["contact"])[1] > 0.5)
         if feeder and not self._prev_feeder:

@@ -223,7 +223,8 @@ def test_moved_landmark_is_a_violation_and_starts_a_search():
     (st,) = [s for s in d.events("search") if s["phase"] == "start"]
     assert st["cause"] == "missing" and st["con"] == pytest.approx(ev["r_after"])
     assert out["search_on"][0] == 1.0
-    assert np.linalg.norm(dec(out["search_target"])) > 0.0
+    # the search's direction, written 0.5 m long whatever the flight (search_steer_length)
+    assert np.linalg.norm(dec(out["search_target"])) == pytest.approx(0.5)
     assert out["confidence"][0] == pytest.approx(ev["r_after"])
     assert d.events("search_anchor")[0]["cause"] == "start"
     assert d.mod.recordables()["mode"][0] == 3.0
