@@ -23,10 +23,14 @@ port                   size             encoding
                                         after ≤ 0.5) is one encounter event.
 ``landmark_size``      channels         pixels (2° each) of the landmark at its identity's
 (in)                                    channel: range ρ = R / sin(size · pixel_deg / 2).
-``bearing`` (in)       sectors [36]     pixels of the encountered landmark per 10° sector,
-                                        sector s centred at egocentric
+``bearing_map`` (in)   sectors x        the camera's pixels per 10° sector and hue channel
+                       channels         around the encountered identities (adaptive.yaml;
+                       [36 x 24]        flat index ``k * sectors + s`` for channel k,
+                                        sector s), sector s centred at egocentric
                                         −180° + (s + ½)·360°/S (counter-clockwise, 0
-                                        ahead); β = the circular centroid.
+                                        ahead); β of identity k = the circular centroid of
+                                        channels k − 1 … k + 1, so that two landmarks met
+                                        at once each get their own bearing.
 ``hda_local`` (in)     hda_cells [8]    local HDA accumulators (B, stored as is).
 ``hda_global`` (in)    hda_cells        global HDA accumulators: position by the normative
                                         decoding (2/N) Σ a_j u_j.
@@ -73,7 +77,7 @@ Events (payload keys in brackets):
 
 Decisions (spec §10 asks for them to be explicit)
 -------------------------------------------------
-* **Encounter geometry waits for the bearing.** In adaptive.yaml ``bearing`` follows
+* **Encounter geometry waits for the bearing.** In adaptive.yaml ``bearing_map`` follows
   ``encounter_id`` by about 3 ticks. An edge is taken at once if its bearing and size are
   already there, else at the first tick they are (while the id stays on), at most
   ``geometry_wait`` ticks later. An edge whose geometry never arrives (the identity flickers
@@ -172,9 +176,11 @@ class ContextualParams(Params):
     geometry_wait : int
         Ticks an encounter may wait for its bearing and size.
     rearm_ticks : int
-        An encounter is an on-period of ``encounter_id`` (any channel) after at least this many
-        ticks with every channel off: the identity may flicker between neighbouring channels
-        during one pass, and one pass must be one reliability update (spec §2.6).
+        An encounter of identity k is an on-period of ``encounter_id`` channel k after at least
+        this many ticks with channels k − 1 … k + 1 off: the identity may flicker between
+        neighbouring channels during one pass, and one pass must be one reliability update
+        (spec §2.6); landmarks are >= 2 channels apart, so one met while another is still in
+        range is its own encounter.
     landmarks : dict of str to float, optional
         Landmark name → hue (deg), as in the arena (its ``landmark_hue_deg`` attr). Each name
         labels the identity channel nearest its hue, and the per-episode datasets get one
@@ -261,7 +267,7 @@ class Contextual(Module):
         self.inputs = {
             "encounter_id": Port(nc, "1 on the identity of the current encounter"),
             "landmark_size": Port(nc, "landmark size in pixels at its identity"),
-            "bearing": Port(ns, "pixels of the encountered landmark per sector"),
+            "bearing_map": Port(ns * nc, "pixels per sector and hue channel"),
             "hda_local": Port(nh, "local HDA accumulators"),
             "hda_global": Port(nh, "global HDA accumulators"),
             "compass": Port(nh, "(1 + cos(theta - phi_j)) / 2"),
@@ -310,8 +316,8 @@ class Contextual(Module):
     def _reset_run(self) -> None:
         """Per-run state: edges, pending encounters, targets."""
         nc = self.params.channels
-        self._prev_id = np.zeros(nc, dtype=bool)
-        self._off_ticks = self.params.rearm_ticks  # ticks since any encounter_id was on
+        # ticks since each encounter_id channel was last on
+        self._off = np.full(nc, self.params.rearm_ticks, dtype=np.int64)
         self._prev_feeder = False
         self._stored = False  # this run's sequence is in the LTM
         self._last = (np.zeros(self.params.hda_cells), np.zeros(2), 0)  # hda_local, pos, tick
@@ -428,22 +434,27 @@ class Contextual(Module):
         hda_local = np.ravel(inputs["hda_local"]).astype(float)
 
         if on.any():
-            if self._off_ticks >= p.rearm_ticks:  # a new on-period: one encounter, its identity
-                k = int(np.argmax(np.where(on, enc, -np.inf)))
-                self._pending[k] = (0, hda_local.copy(), pos.copy())
-            self._off_ticks = 0
-        else:
-            self._off_ticks += 1
-        self._prev_id = on.copy()
+            # a channel whose neighbourhood k-1..k+1 was quiet starts an encounter; of two
+            # neighbours starting on one tick (one landmark) the stronger one is the identity
+            quiet = np.minimum(np.minimum(np.roll(self._off, 1), self._off),
+                               np.roll(self._off, -1)) >= p.rearm_ticks
+            taken: set[int] = set()
+            for k in sorted(np.flatnonzero(on & quiet), key=lambda k: -enc[k]):
+                if not taken & {(k - 1) % on.size, (k + 1) % on.size}:
+                    taken.add(int(k))
+                    self._pending[int(k)] = (0, hda_local.copy(), pos.copy())
+        self._off[on] = 0
+        self._off[~on] += 1
         self._last = (hda_local, pos, tick)  # both are fresh arrays this tick
 
         started_now = False
         rs: list[float] = []
         ids: list[int] = []
         size = np.ravel(inputs["landmark_size"])
-        beta = bearing_centroid(np.ravel(inputs["bearing"]))
+        bmap = np.reshape(inputs["bearing_map"], (p.channels, p.sectors))
         for k in sorted(self._pending):
             waited, b_snap, g_snap = self._pending[k]
+            beta = bearing_centroid(bmap.take([k - 1, k, k + 1], axis=0, mode="wrap").sum(0))
             rho = landmark_range(float(size[k]), p.landmark_radius, p.pixel_deg)
             complete = rho is not None and beta is not None
             if not complete and on[k] and waited < p.geometry_wait:
@@ -586,8 +597,7 @@ class Contextual(Module):
     def get_state(self) -> dict[str, Any]:
         """Plain snapshot: the cores' ``state()`` (with the search's random stream) and ours."""
         own = {
-            "prev_id": self._prev_id.copy(), "prev_feeder": self._prev_feeder,
-            "off_ticks": self._off_ticks, "stored": self._stored,
+            "off": self._off.copy(), "prev_feeder": self._prev_feeder, "stored": self._stored,
             "last": (self._last[0].copy(), self._last[1].copy(), self._last[2]),
             "pending": {k: (w, b.copy(), g.copy()) for k, (w, b, g) in self._pending.items()},
             "target": None if self._target is None else self._target.copy(),
@@ -606,9 +616,8 @@ class Contextual(Module):
         self.memory = ContextualMemory.from_state(state["memory"])
         self.search.load_state(state["search"])
         o = state["own"]
-        self._prev_id = np.array(o["prev_id"], dtype=bool)
+        self._off = np.array(o["off"], dtype=np.int64)
         self._prev_feeder = bool(o["prev_feeder"])
-        self._off_ticks = int(o["off_ticks"])
         self._stored = bool(o["stored"])
         self._last = (np.array(o["last"][0]), np.array(o["last"][1]), int(o["last"][2]))
         self._pending = {int(k): (int(w), np.array(b), np.array(g))

@@ -39,7 +39,7 @@ processes:
       inputs:
         encounter_id: encounter_id     # adaptive.yaml: identity of the current encounter
         landmark_size: landmark_size   # range code of that landmark
-        bearing: bearing               # its egocentric sector profile
+        bearing_map: bearing_map       # egocentric sector profile per hue channel
         hda_local: hda_local           # pi.yaml: B, displacement since the last encounter
         hda_global: hda_global         # pi.yaml: G, the PI position
         compass: compass               # world.yaml: heading

@@ -67,17 +67,19 @@ class Driver:
         return self.mod.on_episode_end(self.episode, outcome)
 
     def step(self, pos=(0.0, 0.0), heading=0.0, ident=None, rho=None, beta_deg=None,
-             feeder=False, odour=False, local=(0.0, 0.0)):
+             feeder=False, odour=False, local=(0.0, 0.0), also=()):
+        """One tick; ``also``: more (ident, rho, beta_deg) seen at the same time."""
         enc = np.zeros(NC)
         size = np.zeros(NC)
-        bearing = np.zeros(NS)
-        if ident is not None:
-            enc[ident] = 1.0
-            if rho is not None:
-                size[ident] = size_for(rho)
-            if beta_deg is not None:
-                bearing = bearing_for(beta_deg)
-        inputs = {"encounter_id": enc, "landmark_size": size, "bearing": bearing,
+        bearing = np.zeros((NC, NS))
+        for k, rh, be in ([(ident, rho, beta_deg)] if ident is not None else []) + list(also):
+            enc[k] = 1.0
+            if rh is not None:
+                size[k] = size_for(rh)
+            if be is not None:
+                bearing[k] = bearing_for(be)
+        inputs = {"encounter_id": enc, "landmark_size": size,
+                  "bearing_map": bearing.ravel(),
                   "hda_local": hda_for(local, 1.0), "hda_global": hda_for(pos),
                   "compass": compass_for(heading), "contact": np.array([0.0, float(feeder)]),
                   "odour_on": np.array([float(odour)])}
@@ -169,6 +171,22 @@ def test_encounter_waits_for_its_bearing_with_edge_snapshots():
     seg = d.mod.memory.stm[-1]
     np.testing.assert_allclose(decode_hda(seg.B), [0.4, 0.1], atol=1e-12)
     np.testing.assert_allclose(seg.G, [1.0, 0.0], atol=1e-12)
+
+
+def test_two_landmarks_in_range_at_once_are_two_encounters_with_their_own_bearings():
+    d = Driver()
+    d.start()
+    other = LM + 4
+    for _ in range(5):  # LM ahead, in range
+        d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0)
+    for _ in range(5):  # still in range while the other one comes up on the left
+        d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0, also=[(other, 0.3, 90.0)])
+    for _ in range(3):  # a flicker into LM's neighbour channel is not a new encounter
+        d.step((1.0, 0.0), 0.0, LM + 1, 0.3, 0.0, also=[(other, 0.3, 90.0)])
+    evs = d.events("encounter")
+    assert [e["id"] for e in evs] == [LM, other]
+    assert [evs[0]["x"], evs[0]["y"]] == pytest.approx([1.3, 0.0], abs=1e-6)
+    assert [evs[1]["x"], evs[1]["y"]] == pytest.approx([1.0, 0.3], abs=1e-6)
 
 
 def test_encounter_without_geometry_is_only_a_glimpse():
@@ -383,7 +401,8 @@ processes:
     module:
       type: synthant.contextual
       params: {{memory: {{lambda: 2.0}}, search: {{eps: 0.6}}}}
-      inputs: {{encounter_id: encounter_id, landmark_size: landmark_size, bearing: bearing,
+      inputs: {{encounter_id: encounter_id, landmark_size: landmark_size,
+               bearing_map: bearing_map,
                hda_local: hda_local, hda_global: hda_global, compass: compass,
                contact: contact, odour_on: chemo_on}}
       outputs: {{memory_target: memory_target, memory_on: memory_on,
@@ -393,7 +412,7 @@ processes:
     groups:
       encounter_id: {{shape: [1, 24]}}
       landmark_size: {{shape: [1, 24]}}
-      bearing: {{shape: [{sectors}, 1]}}
+      bearing_map: {{shape: [{sectors}, 24]}}
       hda_local: {{shape: [8, 1]}}
       hda_global: {{shape: [8, 1]}}
       compass: {{shape: [8, 1]}}
