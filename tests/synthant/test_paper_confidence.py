@@ -165,7 +165,8 @@ def test_restored_branch_uses_the_new_theta_and_is_deterministic(tmp_path):
 
 @pytest.mark.slow
 def test_quick_pipeline(tmp_path):
-    r = b.run_seed(1, tmp_path / "s1", quick=True)
+    r = b.run_seed(1, tmp_path, quick=True)
+    assert (tmp_path / "confidence_recovery_s1" / "runs.h5").exists()
     json.dumps(r)
     assert set(r["conditions"]) == {b.condition_key(c, rd, th) for c in b.CASES
                                     for rd in b.READINGS for th in b.THETAS}

@@ -154,7 +154,8 @@ def run_seed(seed: int, outdir: str | Path, quick: bool = False, *,
     seed : int
         System seed (arena layout, noise, search streams).
     outdir : str or Path
-        Directory for the traces (``runs.h5``, ``run22.h5``, one per condition) and states.
+        The traces (``runs.h5``, ``run22.h5``, one per condition) and states go to
+        ``outdir/confidence_recovery_s{seed}/`` (seeds may share ``outdir``, e.g. on Dask).
     quick : bool
         The test suite's shortened protocol (:data:`QUICK`).
     overrides : list of str
@@ -169,7 +170,7 @@ def run_seed(seed: int, outdir: str | Path, quick: bool = False, *,
     """
     t_start = time.perf_counter()
     p = QUICK if quick else FULL
-    out = Path(outdir)
+    out = Path(outdir) / f"confidence_recovery_s{seed}"
     out.mkdir(parents=True, exist_ok=True)
     base = protocol_overrides(p) + list(overrides)
     s_train, s_removed = out / f"state_run{p.train_runs}.pkl", out / f"state_run{p.remove_run}.pkl"
@@ -451,8 +452,8 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(a.outdir)
     per_seed = []
     for s in a.seeds:
-        r = run_seed(s, out / f"seed{s:04d}", quick=a.quick, overrides=a.overrides)
-        (out / f"seed{s:04d}" / "result.json").write_text(json.dumps(r))
+        r = run_seed(s, out, quick=a.quick, overrides=a.overrides)
+        (out / f"confidence_recovery_s{s}" / "result.json").write_text(json.dumps(r))
         per_seed.append(r)
         print(f"seed {s}: {r['wall_s']:.1f} s", flush=True)
     crit = criteria(per_seed)
