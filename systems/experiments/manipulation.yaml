@@ -32,6 +32,12 @@ processes:
         manipulations:
           - {run: 22, remove: [M1, M2]}     # the manipulation
           - {run: 23, restore: [M1, M2]}    # back at their layout positions for 23..25
+  contextual:
+    module:
+      params:
+        # the arena's default hues ((j + 1/2) 45 deg snapped to the 15 deg hue channels):
+        # names for the recorded columns and the events
+        landmarks: {N1: 30, N2: 75, N3: 120, M1: 165, M2: 210, F1: 255, F2: 300, F3: 345}
 record:
   every: 1
   # per tick only what the metrics need: the pose (arena), the contextual mode / confidence /
