@@ -67,7 +67,8 @@ readout). Trace attributes: ``landmark_ids`` (the column names), ``landmark_chan
 Events (payload keys in brackets):
 
 * ``encounter`` (id, label, d, r_before, r_after, x, y = p_obs, stored, new);
-* ``glimpse`` (id, label): an encounter edge without range and bearing, not used;
+* ``glimpse`` (id, label, range): an encounter edge without range and bearing, or out of
+  range (``max_range``), not used;
 * ``violation`` (id, label, cause = ``displaced`` | ``low_confidence``, d, r_before, r_after);
 * ``missing`` (id, label, r_before, r_after, x, y = p_exp);
 * ``search``: phase ``start`` (cause = the search kind, theta, con, landmark, x, y = m) and
@@ -175,6 +176,11 @@ class ContextualParams(Params):
         Search started by a displaced landmark of r ≥ r_low.
     geometry_wait : int
         Ticks an encounter may wait for its bearing and size.
+    max_range : float
+        An encounter is a landmark within range (spec §1.4: ρ ≤ r_det): an edge whose range
+        estimate is beyond ``max_range`` (0.45 m; true encounters are ≤ 0.38 m, 6 px) is a
+        ``glimpse``. The adaptive layer's identity can flicker for a tick to a channel two
+        away, whose size is then that of a far landmark of that hue.
     rearm_ticks : int
         An encounter of identity k is an on-period of ``encounter_id`` channel k after at least
         this many ticks with channels k − 1 … k + 1 off: the identity may flicker between
@@ -208,6 +214,7 @@ class ContextualParams(Params):
     target_origin: Literal["landmark", "robot"] = "landmark"
     violation_search: Literal["missing", "low_confidence", "off"] = "missing"
     geometry_wait: int = Field(6, ge=0)
+    max_range: PositiveFloat = 0.45
     rearm_ticks: int = Field(10, ge=1)
     landmarks: dict[str, float] | None = None
     route_noise: RouteNoiseParams = Field(default_factory=RouteNoiseParams)
@@ -461,8 +468,9 @@ class Contextual(Module):
                 self._pending[k] = (waited + 1, b_snap, g_snap)
                 continue
             del self._pending[k]
-            if not complete:
-                self.ctx.emit("glimpse", id=k, label=self.labels[k])
+            if not complete or rho > p.max_range:
+                self.ctx.emit("glimpse", id=k, label=self.labels[k],
+                              range=None if rho is None else float(rho))
                 continue
             res, p_obs = self._encounter(k, enc, rho, beta, pos, heading, b_snap, g_snap, tick)
             rs.append(res.r_after)

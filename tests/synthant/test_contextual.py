@@ -194,13 +194,21 @@ def test_encounter_without_geometry_is_only_a_glimpse():
     d.start()
     for _ in range(4):
         d.step((1.0, 0.0), 0.0, LM)
-    assert d.events("encounter") == [] and d.events("glimpse") == [{"id": LM, "label":
-                                                                   "hue_045"}]
+    assert d.events("encounter") == [] and d.events("glimpse") == [
+        {"id": LM, "label": "hue_045", "range": None}]
     assert d.mod.memory.r == {} and len(d.mod.memory.stm) == 0
     d.step((1.0, 0.0))  # a flicker: on for one tick, off before the geometry arrived
     d.step((1.0, 0.0), 0.0, LM)
     d.step((1.0, 0.0))
     assert len(d.events("glimpse")) == 1  # rearm: still the same on-period for the module
+
+
+def test_an_identity_out_of_range_is_only_a_glimpse():
+    d = Driver()
+    d.start()
+    d.step((1.0, 0.0), 0.0, LM, 1.2, 0.0)  # a flicker onto a channel of a landmark 1.2 m away
+    (g,) = d.events("glimpse")
+    assert g["range"] == pytest.approx(1.2, rel=0.02) and d.events("encounter") == []
 
 
 def test_memory_target_points_to_the_stored_goal():
@@ -232,7 +240,7 @@ def test_moved_landmark_is_a_violation_and_starts_a_search():
     d.first_run()
     d.start()
     d.step((0.0, 0.0))
-    out = d.step((1.0, 0.0), math.pi / 2, LM, 0.8, 0.0)  # perceived at (1, 0.8): 0.5 m off
+    out = d.step((1.0, 0.5), math.pi / 2, LM, 0.3, 0.0)  # perceived at (1, 0.8): 0.5 m off
     (ev,) = [e for e in d.events("encounter") if d.episode == 1 and e["d"] is not None]
     assert ev["d"] == pytest.approx(0.5 / D, abs=1e-9)
     assert ev["r_after"] == pytest.approx(ev["r_before"] * math.exp(-lam * ev["d"]))
@@ -256,7 +264,7 @@ def test_search_seeded_above_eps_ends_at_once():
     d = Driver()  # lambda = 2: r = 0.79 > eps after one 0.5 m displacement
     d.first_run()
     d.start()
-    d.step((1.0, 0.0), math.pi / 2, LM, 0.8, 0.0)
+    d.step((1.0, 0.5), math.pi / 2, LM, 0.3, 0.0)
     assert [s["phase"] for s in d.events("search")] == ["start", "end"]
     assert d.events("search")[-1]["ended"] == "confident"
     assert d.out["search_on"][0] == 0.0
@@ -266,7 +274,7 @@ def test_violation_search_off_and_unmoved_landmark():
     d = Driver(violation_search="off", memory=MemoryParams(**{"lambda": 8.0}))
     d.first_run()
     d.start()
-    d.step((1.0, 0.0), math.pi / 2, LM, 0.8, 0.0)
+    d.step((1.0, 0.5), math.pi / 2, LM, 0.3, 0.0)
     assert len(d.events("violation")) == 1 and d.events("search") == []
     e = Driver()
     e.first_run()
@@ -307,7 +315,7 @@ def test_reliability_per_episode_with_nan_for_unseen():
     assert np.isnan(np.delete(first["goal_vectors"], LM, axis=0)).all()
     assert first["t_ret"][LM] == 1.0 and np.isnan(np.delete(first["t_ret"], LM)).all()
     d.start()
-    d.step((1.0, 0.0), math.pi / 2, LM, 0.8, 0.0)
+    d.step((1.0, 0.5), math.pi / 2, LM, 0.3, 0.0)
     row = d.end("timeout")["reliability"]
     assert row[LM] == pytest.approx(math.exp(-2.0 * 0.5 / D))
     attrs = d.mod.trace_attrs()
@@ -357,7 +365,7 @@ def test_checkpoint_continues_bit_identically():
     d = Driver(memory=MemoryParams(**{"lambda": 8.0}), route_noise={"sigma_deg": 10.0})
     d.first_run()
     d.start()
-    d.step((1.0, 0.0), math.pi / 2, LM, 0.8, 0.0)
+    d.step((1.0, 0.5), math.pi / 2, LM, 0.3, 0.0)
     assert d.mod.search.active
     _trajectory(d, 50)
     snap = pickle.dumps(d.mod.get_state())
