@@ -181,12 +181,16 @@ class ContextualParams(Params):
         estimate is beyond ``max_range`` (0.45 m; true encounters are ≤ 0.38 m, 6 px) is a
         ``glimpse``. The adaptive layer's identity can flicker for a tick to a channel two
         away, whose size is then that of a far landmark of that hue.
-    rearm_ticks : int
+    rearm_ticks, rearm_channels : int
         An encounter of identity k is an on-period of ``encounter_id`` channel k after at least
-        this many ticks with channels k − 1 … k + 1 off: the identity may flicker between
-        neighbouring channels during one pass, and one pass must be one reliability update
-        (spec §2.6); landmarks are >= 2 channels apart, so one met while another is still in
-        range is its own encounter.
+        ``rearm_ticks`` (10) ticks with channels k − c … k + c off, c = ``rearm_channels`` (2).
+        The identity flickers during a pass, to the next channel and to one two away (in
+        arena A, 30° apart, that is the neighbouring landmark's: with c = 1, 22 % of the
+        encounters were such false identities, against 5 % with one encounter per on-period
+        of any channel), and one pass must be one reliability update (spec §2.6); a landmark
+        more than c channels from one still in range is its own encounter (with a single
+        on-period for all channels, a landmark met while another was in range was lost: in
+        arena A some were never met in 20 runs).
     landmarks : dict of str to float, optional
         Landmark name → hue (deg), as in the arena (its ``landmark_hue_deg`` attr). Each name
         labels the identity channel nearest its hue, and the per-episode datasets get one
@@ -216,6 +220,7 @@ class ContextualParams(Params):
     geometry_wait: int = Field(6, ge=0)
     max_range: PositiveFloat = 0.45
     rearm_ticks: int = Field(10, ge=1)
+    rearm_channels: NonNegativeInt = 2
     landmarks: dict[str, float] | None = None
     route_noise: RouteNoiseParams = Field(default_factory=RouteNoiseParams)
     search_steer_length: PositiveFloat = 0.5
@@ -441,14 +446,15 @@ class Contextual(Module):
         hda_local = np.ravel(inputs["hda_local"]).astype(float)
 
         if on.any():
-            # a channel whose neighbourhood k-1..k+1 was quiet starts an encounter; of two
-            # neighbours starting on one tick (one landmark) the stronger one is the identity
-            quiet = np.minimum(np.minimum(np.roll(self._off, 1), self._off),
-                               np.roll(self._off, -1)) >= p.rearm_ticks
-            taken: set[int] = set()
+            # a channel whose neighbourhood k-c..k+c was quiet starts an encounter; of two
+            # near channels starting on one tick (one landmark) the stronger one is it
+            c = p.rearm_channels
+            near = np.stack([np.roll(self._off, j) for j in range(-c, c + 1)])
+            quiet = near.min(axis=0) >= p.rearm_ticks
+            taken: list[int] = []
             for k in sorted(np.flatnonzero(on & quiet), key=lambda k: -enc[k]):
-                if not taken & {(k - 1) % on.size, (k + 1) % on.size}:
-                    taken.add(int(k))
+                if all(min((k - t) % on.size, (t - k) % on.size) > c for t in taken):
+                    taken.append(int(k))
                     self._pending[int(k)] = (0, hda_local.copy(), pos.copy())
         self._off[on] = 0
         self._off[~on] += 1
@@ -621,7 +627,8 @@ class Contextual(Module):
 
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore a :meth:`get_state` snapshot (the search keeps ``ctx.rng``, takes its state)."""
-        self.memory = ContextualMemory.from_state(state["memory"])
+        # this build's parameters, not the checkpoint's: a restore may branch into new ones
+        self.memory = ContextualMemory.from_state(state["memory"], self.params.memory)
         self.search.load_state(state["search"])
         o = state["own"]
         self._off = np.array(o["off"], dtype=np.int64)

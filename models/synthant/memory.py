@@ -855,9 +855,13 @@ class ContextualMemory:
         }
 
     @classmethod
-    def from_state(cls, state: dict[str, Any]) -> ContextualMemory:
-        """Rebuild a memory from :meth:`state`."""
-        m = cls(MemoryParams.model_validate(state["params"]))
+    def from_state(cls, state: dict[str, Any], params: MemoryParams | None = None
+                   ) -> ContextualMemory:
+        """Rebuild a memory from :meth:`state`, with ``params`` if given (else the saved ones).
+
+        A checkpoint branched into other memory parameters passes the new ones.
+        """
+        m = cls(params if params is not None else MemoryParams.model_validate(state["params"]))
         m.run = int(state["run"])
         m.stm.extend(Segment.from_dict(s) for s in state["stm"])
         m.ltm.extend(LTMSequence.from_dict(q) for q in state["ltm"])

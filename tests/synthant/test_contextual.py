@@ -181,8 +181,8 @@ def test_two_landmarks_in_range_at_once_are_two_encounters_with_their_own_bearin
         d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0)
     for _ in range(5):  # still in range while the other one comes up on the left
         d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0, also=[(other, 0.3, 90.0)])
-    for _ in range(3):  # a flicker into LM's neighbour channel is not a new encounter
-        d.step((1.0, 0.0), 0.0, LM + 1, 0.3, 0.0, also=[(other, 0.3, 90.0)])
+    for j in (1, 2):  # flickers one and two channels away are not new encounters
+        d.step((1.0, 0.0), 0.0, LM + j, 0.3, 0.0, also=[(other, 0.3, 90.0)])
     evs = d.events("encounter")
     assert [e["id"] for e in evs] == [LM, other]
     assert [evs[0]["x"], evs[0]["y"]] == pytest.approx([1.3, 0.0], abs=1e-6)
@@ -381,6 +381,10 @@ def test_checkpoint_continues_bit_identically():
     assert d.mod.search.searches == 1
     np.testing.assert_array_equal(got, ref)
     assert_same(e.mod.get_state(), d.mod.get_state())
+    # a restore into other memory parameters uses them (a checkpoint branches)
+    f = Driver(memory=MemoryParams(**{"lambda": 3.0}))
+    f.mod.set_state(pickle.loads(snap))
+    assert f.mod.memory.p.lambda_ == 3.0
 
 
 def assert_same(a, b):
