@@ -104,16 +104,24 @@ def test_criteria_on_constructed_seeds():
 
 
 def test_quick_reproduction_writes_results_and_figures(root, tmp_path):
+    """tools/reproduce_paper.py end to end, the three experiments' shortened protocols."""
     out = tmp_path / "repro"
-    subprocess.run([sys.executable, str(root / "tools/reproduce_paper.py"), "--quick",
-                    "--seeds", "1", "--workers", "0", "--experiments", "a", "-q", "-o",
-                    str(out)], check=True, cwd=root)
+    cmd = [sys.executable, str(root / "tools/reproduce_paper.py"), "--quick", "--seeds", "1",
+           "--workers", "0", "-q", "-o", str(out)]
+    subprocess.run(cmd, check=True, cwd=root)
     res = json.loads((out / "results.json").read_text())
-    crit = res["experiments"]["a"]["criteria"]
-    assert {"a1", "a2", "a3", "a4", "a5", "a6"} <= set(crit)
-    assert all(isinstance(c["holds"], bool) or c["holds"] is None for c in crit.values())
-    for fig in res["experiments"]["a"]["figures"]:
-        assert (out / fig).stat().st_size > 0
+    assert res["errors"] == []
+    names = {"a": {"a1", "a2", "a3", "a4", "a5", "a6"}, "b": {"b1", "b2"},
+             "c": {"c1", "c2", "c3", "c4", "c5", "c6t", "c7"}}
+    for exp, want in names.items():
+        crit = res["experiments"][exp]["criteria"]
+        assert {k.split("[")[0].split("_")[0] for k in crit} >= want
+        assert all(isinstance(c["holds"], bool) or c["holds"] is None for c in crit.values())
+        for fig in res["experiments"][exp]["figures"]:
+            assert (out / fig).stat().st_size > 0
     assert "| a1 |" in (out / "results.md").read_text()
     seed = json.loads((out / "a" / "seed_1.json").read_text())
     assert seed["n_train"] == 3 and len(seed["run_seconds"]) == 5
+    # a second call finds every seed done and only rewrites the results
+    subprocess.run(cmd, check=True, cwd=root)
+    assert json.loads((out / "results.json").read_text())["runs_this_call"] == 0
