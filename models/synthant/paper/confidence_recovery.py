@@ -41,11 +41,11 @@ from typing import Any
 
 import numpy as np
 
+from . import legs
 from .stats import criterion, report
 
 #: the system file of experiment (b)
-SYSTEM = (Path(__file__).resolve().parents[3] / "systems" / "experiments"
-          / "confidence_recovery.yaml")
+SYSTEM = legs.experiment("confidence_recovery")
 #: dotted key of the search parameters (``--set`` prefix)
 SEARCH_KEY = "processes.contextual.module.params.search"
 THETAS = (4.0, 8.0, 16.0)
@@ -119,30 +119,13 @@ def condition_key(case: str, reading: str, theta: float) -> str:
 
 def run_leg(seed: int, overrides: list[str], out: Path | None, *, restore: Path | None = None,
             checkpoint: Path | None = None):
-    """Run one leg in-process, as ``neurosim run`` does (the spec loader, then the runner).
+    """Run one leg of experiment (b) (:func:`synthant.paper.legs.run_leg` on :data:`SYSTEM`).
 
-    Parameters
-    ----------
-    seed : int
-        System seed.
-    overrides : list of str
-        ``--set`` overrides (``episodes.count`` ends the leg).
-    out : Path, optional
-        Trace file.
-    restore, checkpoint : Path, optional
-        State to continue from; where to save the final state. A state saved when the last
-        episode of ``episodes.count`` ended continues with the next episode's start (episode
-        reset, ``on_episode_start``: the arena's manipulation, the memory's new run).
-
-    Returns
-    -------
-    neurosim.simulator.Simulator
+    ``episodes.count`` in ``overrides`` ends the leg; a state saved when that last episode
+    ended continues with the next episode's start (episode reset, ``on_episode_start``: the
+    arena's manipulation, the memory's new run).
     """
-    import neurosim
-    from neurosim.runner import run
-
-    spec = neurosim.load(SYSTEM, overrides, seed=seed)
-    return run(spec, out, restore=restore, checkpoint=checkpoint)
+    return legs.run_leg(SYSTEM, seed, out, overrides, checkpoint=checkpoint, restore=restore)
 
 
 def run_seed(seed: int, outdir: str | Path, quick: bool = False, *,

@@ -45,10 +45,11 @@ from typing import Any
 
 import numpy as np
 
+from .legs import experiment, run_leg
 from .stats import criterion, report
 
 #: the system file of the experiment (normative name)
-SYSTEM = Path(__file__).resolve().parents[3] / "systems" / "experiments" / "manipulation.yaml"
+SYSTEM = experiment("manipulation")
 ARENA = "arena"
 CONTEXTUAL = "contextual"
 ROI_RADIUS = 0.35  # m, spec §4.3
@@ -316,16 +317,12 @@ def run_seed(seed: int, outdir: str | Path, quick: bool = False) -> dict[str, An
     dict
         :func:`trace_metrics` plus ``quick`` and ``wall_s`` (run time).
     """
-    from neurosim.runner import run
-    from neurosim.spec import load
-
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     out = outdir / f"manipulation_s{seed}.h5"
     proto = QUICK if quick else FULL
     t0 = time.perf_counter()
-    spec = load(SYSTEM, overrides(quick), seed=seed)
-    run(spec, out)
+    run_leg(SYSTEM, seed, out, overrides(quick))
     wall = time.perf_counter() - t0
     m = trace_metrics(out, proto["remove_run"], proto["restore_run"])
     m.update(quick=bool(quick), wall_s=wall)
