@@ -109,9 +109,11 @@ def _episode_rows(legs: list[Path]) -> dict[str, Any]:
             attrs = t.dataset_attrs("/modules/arena")
             params = ContextualParams.model_validate(_contextual_params(t)).memory
             dt = t.dt
-            violations = [e for e in t.events() if e["kind"] in ("violation", "missing")]
-            rows.setdefault("violations", []).extend(violations)
-            rows.setdefault("encounters", []).extend(t.events("encounter"))
+            # violating encounters (d > d_thr, eq. 12) and missing landmarks (d = 1)
+            rows.setdefault("violating", []).extend(
+                e for e in t.events() if e["kind"] == "missing" or (
+                    e["kind"] == "encounter" and e["payload"]["d"] is not None
+                    and e["payload"]["d"] > params.d_thr))
     out = {k: (np.concatenate(v) if k in ("r", "t_ret", "goal", "pos") else v)
            for k, v in rows.items()}
     out.update(ids=ids, attrs=attrs, memory=params, dt=dt)
@@ -204,12 +206,12 @@ def metrics(legs: list[Path], n_train: int, n_test: int) -> dict[str, Any]:
     final = rows["r"][runs["C"] - 1]
     r = {name: (float(v) if math.isfinite(v) else None) for name, v in zip(ids, final,
                                                                          strict=True)}
-    # a6: every violating encounter (or missing landmark) lowers r
-    drops = [v["payload"]["r_after"] < v["payload"]["r_before"] for v in rows["violations"]
-             if v["payload"].get("r_before") is not None]
+    # a6: every violating encounter (or missing landmark) lowers r (r = 0 stays 0)
+    drops = [v["payload"]["r_after"] < v["payload"]["r_before"] or v["payload"]["r_before"]
+             < 1e-12 for v in rows["violating"]]
     n_viol = {name: 0 for name in ids}
-    for v in rows["violations"]:
-        if v["payload"].get("label") in n_viol:
+    for v in rows["violating"]:
+        if v["payload"]["label"] in n_viol:
             n_viol[v["payload"]["label"]] += 1
     out = {
         "n_train": n_train, "n_test": n_test, "landmark_ids": ids, "r_final": r,
