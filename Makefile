@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 SYSTEM ?= systems/synthant.yaml
 TRACE  ?= traces/$(basename $(notdir $(SYSTEM))).h5
 
-SEEDS       ?= 1:40
+SEEDS       ?= 1:41
 EXPERIMENTS ?= a b c
 WORKERS     ?= 2
 

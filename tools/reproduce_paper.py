@@ -14,7 +14,7 @@ writes into ``OUT``:
 
 Usage::
 
-    python tools/reproduce_paper.py                       # seeds 1:40, all three experiments
+    python tools/reproduce_paper.py                       # seeds 1-40, all three experiments
     python tools/reproduce_paper.py --seeds 1:4 --experiments a c -o /tmp/repro
     python tools/reproduce_paper.py --quick --seeds 1:2   # shortened protocols (seconds)
 """
@@ -153,8 +153,9 @@ def main(argv: list[str] | None = None) -> int:
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seeds", default="1:40", help="seeds A:B (inclusive) or a list, "
-                    "default 1:40 (spec §10.3: >= 40)")
+    ap.add_argument("--seeds", default="1:41", help="seeds: A:B (A <= seed < B, as for "
+                    "neurosim sweep), a seed, or a comma list; default 1:41, the 40 seeds 1-40 "
+                    "(spec §10.3: >= 40)")
     ap.add_argument("--experiments", nargs="+", choices=sorted(EXPERIMENTS), default=["a", "b",
                                                                                       "c"])
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1,
