@@ -127,11 +127,18 @@ def _median(xs) -> float | None:
     return xs[len(xs) // 2] if xs else None
 
 
-def _fmt(v: Any) -> str:
+def _fmt(v: Any, depth: int = 0) -> str:
+    """Short text of a criterion value: numbers to 3 digits, nested records to a few fields."""
     if isinstance(v, float):
         return f"{v:.3g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x, depth + 1) for x in v) + "]"
     if isinstance(v, dict):
-        return ", ".join(f"{k}: {_fmt(x)}" for k, x in v.items())
+        items = list(v.items())
+        if depth:  # a nested record: its scalar fields only, at most three
+            items = [(k, x) for k, x in items if isinstance(x, (int, float, bool))][:3]
+        return ("(" if depth else "") + ", ".join(
+            f"{k}: {_fmt(x, depth + 1)}" for k, x in items) + (")" if depth else "")
     return str(v)
 
 
