@@ -120,7 +120,14 @@ from neurosim.types.base import Params
 from neurosim.types.registry import MODULES
 
 from .levy import LevyParams, LevySearch
-from .memory import AnswerGrid, ContextualMemory, MemoryParams, decode_hda, mixture_density
+from .memory import (
+    AnswerGrid,
+    ContextualMemory,
+    MemoryParams,
+    decode_hda,
+    directions,
+    mixture_density,
+)
 
 _MODE_NONE, _MODE_VECTOR, _MODE_MEMORY, _MODE_SEARCH = 0.0, 1.0, 2.0, 3.0
 _NOISE_BLOCK = 256  # route-noise draws per Generator call (a call costs as much as a draw)
@@ -228,16 +235,14 @@ class ContextualParams(Params):
 
 def vector_code(v, n: int) -> np.ndarray:
     """Encode a 2-vector as ``h_j = D cos(φ − φ_j)`` (the ``home_vec`` code), φ_j = 2πj/n."""
-    phi = 2.0 * np.pi * np.arange(n) / n
-    return float(v[0]) * np.cos(phi) + float(v[1]) * np.sin(phi)
+    return directions(n) @ np.asarray(v, dtype=float)
 
 
 def decode_heading(compass) -> float:
     """Decode the compass code ``(1 + cos(θ − φ_j))/2`` by the population vector (rad)."""
     c = np.asarray(compass, dtype=float)
-    phi = 2.0 * np.pi * np.arange(c.size) / c.size
-    c = c - c.mean()
-    return math.atan2(float(c @ np.sin(phi)), float(c @ np.cos(phi)))
+    x, y = (c - c.mean()) @ directions(c.size)
+    return math.atan2(float(y), float(x))
 
 
 def bearing_centroid(bearing) -> float | None:
@@ -445,17 +450,18 @@ class Contextual(Module):
         odour = bool(np.ravel(inputs["odour_on"])[0] > 0.5)
         hda_local = np.ravel(inputs["hda_local"]).astype(float)
 
-        if on.any():
+        rising = np.flatnonzero(on & (self._off > 0))
+        if rising.size:
             # a channel whose neighbourhood k-c..k+c was quiet starts an encounter; of two
             # near channels starting on one tick (one landmark) the stronger one is it
-            c = p.rearm_channels
-            near = np.stack([np.roll(self._off, j) for j in range(-c, c + 1)])
-            quiet = near.min(axis=0) >= p.rearm_ticks
+            c, n = p.rearm_channels, on.size
+            around = np.arange(-c, c + 1)
             taken: list[int] = []
-            for k in sorted(np.flatnonzero(on & quiet), key=lambda k: -enc[k]):
-                if all(min((k - t) % on.size, (t - k) % on.size) > c for t in taken):
-                    taken.append(int(k))
-                    self._pending[int(k)] = (0, hda_local.copy(), pos.copy())
+            for k in sorted(rising.tolist(), key=lambda k: -enc[k]):
+                if (self._off[(k + around) % n].min() >= p.rearm_ticks
+                        and all(min((k - t) % n, (t - k) % n) > c for t in taken)):
+                    taken.append(k)
+                    self._pending[k] = (0, hda_local.copy(), pos.copy())
         self._off[on] = 0
         self._off[~on] += 1
         self._last = (hda_local, pos, tick)  # both are fresh arrays this tick

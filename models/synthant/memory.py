@@ -43,6 +43,7 @@ import math
 from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any, Literal
 
 import numpy as np
@@ -133,6 +134,18 @@ class MemoryParams(Params):
 # --------------------------------------------------------------------------- HDA sets
 
 
+@lru_cache(maxsize=8)
+def directions(n: int) -> np.ndarray:
+    """Return the ``(n, 2)`` unit vectors u_j = (cos 2πj/n, sin 2πj/n) of an n-cell code.
+
+    Cached and read-only: the codes are decoded and written every tick.
+    """
+    phi = 2.0 * np.pi * np.arange(n) / n
+    u = np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+    u.flags.writeable = False
+    return u
+
+
 def decode_hda(a) -> np.ndarray:
     r"""Decode an HDA set (or a sum of sets) into a 2-vector.
 
@@ -144,8 +157,7 @@ def decode_hda(a) -> np.ndarray:
     """
     a = np.asarray(a, dtype=float)
     n = a.shape[-1]
-    phi = 2.0 * np.pi * np.arange(n) / n
-    return (2.0 / n) * np.stack([a @ np.cos(phi), a @ np.sin(phi)], axis=-1)
+    return (2.0 / n) * (a @ directions(n))
 
 
 def hda_path(b_from: Sequence, j: int, b_to: Sequence, g: int, same: bool) -> np.ndarray:
