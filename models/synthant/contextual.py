@@ -101,8 +101,8 @@ Decisions (spec §10 asks for them to be explicit)
   literal §1.5, where only missing and low-confidence landmarks search). A missing landmark
   (F2-F4) starts a ``missing`` search. con is seeded with the violating landmark's r after
   eq. 12 (§3.1), so a search seeded above ε ends on its first tick ("confident"): with λ = 2
-  one 0.5 m displacement leaves r = 0.79 > ε = 0.6. No nested searches; encounters during a
-  search feed con (post-update r).
+  one 0.5 m displacement leaves r = 0.79 > ε = 0.6. No nested searches; encounters and
+  missing landmarks during a search feed con (post-update r).
 * The search is stepped with the odour gate and stopped at the episode's end (event
   ``ended = "episode_end"``). Run index = episode + 1.
 """
@@ -494,7 +494,12 @@ class Contextual(Module):
                 self.ctx.emit("missing", id=miss.identity, label=self.labels[miss.identity],
                               r_before=miss.r_before, r_after=miss.r_after,
                               x=float(miss.expected[0]), y=float(miss.expected[1]))
-                started_now |= self._start_search(miss.identity, "missing", miss.r_after, pos)
+                searching = self.search.active
+                if self._start_search(miss.identity, "missing", miss.r_after, pos):
+                    started_now = True
+                elif searching:  # a violation during a search only updates con (§3.1)
+                    rs.append(miss.r_after)
+                    ids.append(miss.identity)
 
         self._search_cmd_target = np.zeros(2)
         if self.search.active:

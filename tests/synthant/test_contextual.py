@@ -460,3 +460,19 @@ def test_named_landmarks_are_the_recorded_columns():
     assert d.events("encounter")[0]["label"] == "B"
     with pytest.raises(ValueError, match="share an identity channel"):
         Driver(landmarks={"A": 15.0, "B": 17.0})
+
+
+def test_a_missing_landmark_during_a_search_updates_its_con():
+    d = Driver()
+    d.start()
+    d.step((0.0, 0.0))
+    d.pass_landmark((1.0, 0.0), math.pi / 2, 0.3, 0.0)  # LM at (1, 0.3)
+    d.pass_landmark((1.6, 0.0), math.pi / 2, 0.3, 0.0, ident=LM + 6)  # another at (1.6, 0.3)
+    d.step((2.5, 1.0), feeder=True)
+    d.end()
+    d.start()
+    for x in np.linspace(0.5, 2.2, 69):  # passes both at 0.1 m, perceives neither
+        d.step((x, 0.2), 0.0)
+    assert [m["id"] for m in d.events("missing")] == [LM, LM + 6]
+    assert len(d.events("search")) == 1  # no nested search: the second only updates con
+    assert [r for _, r in d.mod.search._events] == pytest.approx([math.exp(-2.0)] * 2)
