@@ -35,7 +35,16 @@ processes:
   contextual:
     module:
       type: synthant.contextual
-      params: {}                       # spec §10 defaults (memory, search), see the module
+      # spec §10 defaults (memory, search; see the module), with one choice among the spec's
+      # options: the Lévy search loops (levy_mode: loop, §3.2: each excursion goes out l/2
+      # from the anchor and returns, Reynolds 2008 for Cataglyphis). With straight flights
+      # ("walk") the robot, which must turn before each flight, drifted off the anchor; in
+      # arena C the run-22 search then ran into the feeder's odour or its familiar landmarks
+      # within a median 11 s, and the rise at the manipulation (c1) held in 0 % of seeds 1-10
+      # and 80 % of seeds 41-50; looping keeps the search on its anchor, which then walks
+      # back towards the nest: c1 70 % and 90 %, c5 70 % and 90 % (10 seeds each).
+      params:
+        search: {levy_mode: loop}
       inputs:
         encounter_id: encounter_id     # adaptive.yaml: identity of the current encounter
         landmark_size: landmark_size   # range code of that landmark
