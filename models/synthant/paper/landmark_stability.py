@@ -37,7 +37,11 @@ PEAK_SHARE = 0.05  # a4: a local maximum counts as a mode above 5 % of the globa
 N_SAMPLES = 10_000  # secondary skewness: samples of ψ
 
 
-def _phase(n_train: int, total: int, from_run: int, noise_runs: int) -> list[str]:
+def _phase(total: int, from_run: int, noise_runs: int) -> list[str]:
+    """Return a leg's overrides: stop after run ``total``, displace from ``from_run`` on.
+
+    Training route noise covers the first ``noise_runs`` runs.
+    """
     return [f"episodes.count={total}",
             f"processes.arena.module.params.manipulations.0.from_run={from_run}",
             f"processes.contextual.module.params.route_noise.training_runs={noise_runs}"]
@@ -64,21 +68,21 @@ def run_seed(seed: int, outdir: str | Path, quick: bool = False) -> dict[str, An
     legs, seen = [], set()
     ckpt = Path(f"{stem}_train.ckpt")
     trace = Path(f"{stem}_train.h5")
-    run_leg(system, seed, trace, _phase(n_train, n_train, never, max_train), checkpoint=ckpt)
+    run_leg(system, seed, trace, _phase(n_train, never, max_train), checkpoint=ckpt)
     legs.append(trace)
     seen |= _seen(trace)
     names = _landmark_names(trace)
     while not set(names) <= seen and n_train < max_train:
         n_train += 1
         trace, nxt = Path(f"{stem}_train{n_train}.h5"), Path(f"{stem}_train{n_train}.ckpt")
-        run_leg(system, seed, trace, _phase(n_train, n_train, never, max_train),
+        run_leg(system, seed, trace, _phase(n_train, never, max_train),
                 checkpoint=nxt, restore=ckpt)
         ckpt.unlink()
         ckpt = nxt
         legs.append(trace)
         seen |= _seen(trace)
     trace = Path(f"{stem}_test.h5")
-    run_leg(system, seed, trace, _phase(n_train, n_train + n_test, n_train + 1, n_train),
+    run_leg(system, seed, trace, _phase(n_train + n_test, n_train + 1, n_train),
             restore=ckpt)
     ckpt.unlink()
     legs.append(trace)
