@@ -42,7 +42,12 @@ processes:
       # arena C the run-22 search then ran into the feeder's odour or its familiar landmarks
       # within a median 11 s, and the rise at the manipulation (c1) held in 0 % of seeds 1-10
       # and 80 % of seeds 41-50; looping keeps the search on its anchor, which then walks
-      # back towards the nest: c1 70 % and 90 %, c5 70 % and 90 % (10 seeds each).
+      # back towards the nest: c1 70 % and 90 %, c5 70 % and 90 % (10 seeds each). Over
+      # seeds 1-40 (docs/reproduction): c1 40 -> 75 %, c2 55 -> 83 %, c5 35 -> 75 %, b1 holds
+      # in the low-confidence case; the price is in (a), where the looping search meets
+      # fewer displaced landmarks: a2 (all nine unstable r < 0.3) 80 -> 65 %, a1 (L10 the
+      # only highest) 88 -> 75 %. `--set processes.contextual.module.params.search.levy_mode=walk`
+      # gives the straight flights back.
       params:
         search: {levy_mode: loop}
       inputs:
