@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -357,10 +358,7 @@ def figures(per_seed: list[dict[str, Any]], outdir: str | Path) -> list[Path]:
             ax.set_xlabel("angle to feeder (deg)")
             ax.set_ylabel("distance (m)")
         fig.suptitle(f"Fig. 6 — memory answer per landmark (seed {m['seed']})")
-        p = out / "fig6_surfaces.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        paths.append(p)
+        paths.append(_save(fig, out / "fig6_surfaces.png"))
 
     fig, ax = plt.subplots(figsize=(5, 3.5), constrained_layout=True)
     data = [[_read(m, k, "skew_peaks") for m in per_seed] for k in "ABC"]
@@ -369,28 +367,34 @@ def figures(per_seed: list[dict[str, Any]], outdir: str | Path) -> list[Path]:
     ax.axhline(8.0 / 3.0, ls=":", c="grey", lw=1)
     ax.set_ylabel("skewness g1 of peak heights")
     ax.set_title(f"Fig. 6 skewness over {len(per_seed)} seeds")
-    p = out / "fig6_skewness.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(_save(fig, out / "fig6_skewness.png"))
 
+    # r per landmark from the end of the training (0) through the test runs (1..n_test): the
+    # seeds' training phases differ in length (10-20 runs), their test phases do not
     fig, ax = plt.subplots(figsize=(6, 3.5), constrained_layout=True)
     ids = per_seed[0]["landmark_ids"]
+    n_test = per_seed[0]["n_test"]
     for j, name in enumerate(ids):
-        curves = np.array([[np.nan if row[j] is None else row[j] for row in m["r_per_run"]]
-                           for m in per_seed if len(m["r_per_run"]) == len(
-                               per_seed[0]["r_per_run"])], dtype=float)
-        if curves.size:
-            ax.plot(np.arange(1, curves.shape[1] + 1), np.nanmedian(curves, axis=0),
-                    lw=2.5 if name == STABLE else 1, label=name if name == STABLE else None,
-                    c="C3" if name == STABLE else "C0", alpha=1 if name == STABLE else 0.5)
-    ax.axvline(per_seed[0]["n_train"] + 0.5, ls=":", c="grey")
-    ax.set_xlabel("run")
-    ax.set_ylabel("median r")
+        curves = np.array([[np.nan if row[j] is None else row[j]
+                            for row in m["r_per_run"][m["n_train"] - 1:]]
+                           for m in per_seed if m["n_test"] == n_test], dtype=float)
+        with warnings.catch_warnings():  # a landmark never met has no median: a gap
+            warnings.simplefilter("ignore", RuntimeWarning)
+            med = np.nanmedian(curves, axis=0)
+        stable = name == STABLE
+        ax.plot(np.arange(n_test + 1), med, lw=2.5 if stable else 1, c="C3" if stable else "C0",
+                alpha=1 if stable else 0.5, label=name if stable else None)
+    ax.set_xlabel("test run (0: end of training)")
+    ax.set_ylabel("median r over seeds")
     ax.legend()
     ax.set_title("reliability per landmark (L1..L9 blue)")
-    p = out / "fig6_reliability.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(_save(fig, out / "fig6_reliability.png"))
     return paths
+
+
+def _save(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
