@@ -68,7 +68,22 @@ class NeuronType:
 
     @staticmethod
     def make_step(p: Params, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
-        """Return the update closure; ``s`` maps every state name to its (N,) float64 array."""
+        """Bind the group's state arrays and return the in-place update closure.
+
+        Parameters
+        ----------
+        p : Params
+            The type's validated parameters.
+        s : dict of str to numpy.ndarray
+            Every state of :meth:`all_states`, each an (N,) float64 array.
+        rng : numpy.random.Generator
+            The group's stream (types with ``uses_rng``; e.g. only when ``p.probability < 1``).
+
+        Returns
+        -------
+        callable
+            ``step()``, updating the states in place once per tick.
+        """
         raise NotImplementedError
 
     @classmethod

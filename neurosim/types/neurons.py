@@ -195,21 +195,9 @@ class LinearThreshold(NeuronType):
 
     @staticmethod
     def make_step(p: BaseParams, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
-        """Bind the group's state arrays and return the in-place update closure.
+        """Return ``step()``, updating ``exc_in``, ``inh_in``, ``vm`` and ``act`` in place.
 
-        Parameters
-        ----------
-        p : LinearThreshold.Params
-            Validated parameters.
-        s : dict of str to numpy.ndarray
-            Every state of :meth:`all_states`, each an (N,) float64 array.
-        rng : numpy.random.Generator
-            The group's stream; used only when ``p.probability < 1``.
-
-        Returns
-        -------
-        callable
-            ``step()``, updating ``exc_in``, ``inh_in``, ``vm`` and ``act`` in place.
+        See :meth:`NeuronType.make_step`.
         """
         e, i, v, a = _bind(s, ("exc_in", "inh_in", "vm", "act"))
         integrate = _make_integrate(p, e, i, v)
@@ -279,21 +267,9 @@ class IntegrateFire(NeuronType):
 
     @staticmethod
     def make_step(p: BaseParams, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
-        """Bind the group's state arrays and return the in-place update closure.
+        """Return ``step()``, updating ``exc_in``, ``inh_in``, ``vm`` and ``act`` in place.
 
-        Parameters
-        ----------
-        p : IntegrateFire.Params
-            Validated parameters.
-        s : dict of str to numpy.ndarray
-            Every state of :meth:`all_states`, each an (N,) float64 array.
-        rng : numpy.random.Generator
-            The group's stream; used only when ``p.probability < 1``.
-
-        Returns
-        -------
-        callable
-            ``step()``, updating ``exc_in``, ``inh_in``, ``vm`` and ``act`` in place.
+        See :meth:`NeuronType.make_step`.
         """
         e, i, v, a = _bind(s, ("exc_in", "inh_in", "vm", "act"))
         integrate = _make_integrate(p, e, i, v)
@@ -351,22 +327,7 @@ class RandomSpike(NeuronType):
 
     @staticmethod
     def make_step(p: BaseParams, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
-        """Bind the group's ``act`` array and return the in-place update closure.
-
-        Parameters
-        ----------
-        p : RandomSpike.Params
-            Validated parameters.
-        s : dict of str to numpy.ndarray
-            Every state of :meth:`all_states`, each an (N,) float64 array.
-        rng : numpy.random.Generator
-            The group's stream; used only when ``p.probability < 1``.
-
-        Returns
-        -------
-        callable
-            ``step()``, writing ``act`` in place.
-        """
+        """Return ``step()``, writing ``act`` in place (see :meth:`NeuronType.make_step`)."""
         (a,) = _bind(s, ("act",))
         amp = p.spike_amplitude
         mask = _make_mask(p.probability, rng, a.shape[0])
@@ -420,21 +381,9 @@ class Sigmoid(NeuronType):
 
     @staticmethod
     def make_step(p: BaseParams, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
-        """Bind the group's state arrays and return the in-place update closure.
+        """Return ``step()``, updating ``exc_in``, ``inh_in``, ``vm`` and ``act`` in place.
 
-        Parameters
-        ----------
-        p : Sigmoid.Params
-            Validated parameters.
-        s : dict of str to numpy.ndarray
-            Every state of :meth:`all_states`, each an (N,) float64 array.
-        rng : numpy.random.Generator
-            Unused (the type is deterministic).
-
-        Returns
-        -------
-        callable
-            ``step()``, updating ``exc_in``, ``inh_in``, ``vm`` and ``act`` in place.
+        See :meth:`NeuronType.make_step`.
         """
         e, i, v, a = _bind(s, ("exc_in", "inh_in", "vm", "act"))
         integrate = _make_integrate(p, e, i, v)
@@ -492,21 +441,9 @@ class PyramidalApicalShunt(NeuronType):
 
     @staticmethod
     def make_step(p: BaseParams, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
-        """Bind the group's state arrays and return the in-place update closure.
+        """Return ``step()``, updating ``vm``, ``act``, ``shunt`` and ``backprop`` in place.
 
-        Parameters
-        ----------
-        p : PyramidalApicalShunt.Params
-            Validated parameters.
-        s : dict of str to numpy.ndarray
-            Every state of :meth:`all_states`, each an (N,) float64 array.
-        rng : numpy.random.Generator
-            Unused (the type is deterministic).
-
-        Returns
-        -------
-        callable
-            ``step()``, updating ``vm``, ``act``, ``shunt`` and ``backprop`` in place.
+        See :meth:`NeuronType.make_step` (``rng`` is unused: the type is deterministic).
 
         Raises
         ------
