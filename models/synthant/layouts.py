@@ -187,7 +187,7 @@ class ArenaALayout(_ArenaBase):
     @model_validator(mode="after")
     def _check(self) -> ArenaALayout:
         _unique(self.names)
-        _check_hues(self.hues_deg, self.names)
+        _check_hues(self.hues_deg, self.names, self.hue_channel_deg)
         return self
 
 
@@ -276,12 +276,7 @@ class ArenaCLayout(_ArenaBase):
             raise ValueError("middle_names and middle_x must have the same length")
         names = layout_names(self)
         _unique(names)
-        _check_hues(self.hues_deg, names)
-        if self.hues_deg is None:
-            hues = snapped_hues(len(names), self.hue_channel_deg)
-            if len(np.unique(np.round(hues, 9))) < len(hues):
-                raise ValueError(f"{len(names)} landmarks do not get distinct hues on a "
-                                 f"{self.hue_channel_deg} deg grid; give hues_deg")
+        _check_hues(self.hues_deg, names, self.hue_channel_deg)
         return self
 
 
@@ -383,9 +378,14 @@ def _unique(names) -> None:
         seen.add(n)
 
 
-def _check_hues(hues, names) -> None:
-    if hues is not None and len(hues) != len(names):
-        raise ValueError(f"hues_deg has {len(hues)} entries for {len(names)} landmarks")
+def _check_hues(hues, names, step_deg: float) -> None:
+    """One hue per landmark if given; else the default hues must stay distinct when snapped."""
+    if hues is not None:
+        if len(hues) != len(names):
+            raise ValueError(f"hues_deg has {len(hues)} entries for {len(names)} landmarks")
+    elif len(np.unique(np.round(snapped_hues(len(names), step_deg), 9))) < len(names):
+        raise ValueError(f"{len(names)} landmarks do not get distinct hues on a {step_deg} deg "
+                         "grid; give hues_deg")
 
 
 # --------------------------------------------------------------------------- resolved layout
