@@ -98,31 +98,33 @@ def _landmark_names(trace: Path) -> list[str]:
         return list(t.dataset_attrs("/modules/arena/landmarks")["landmark_ids"])
 
 
+#: per-episode datasets read from every leg: key -> (module, dataset)
+_EPISODE_DATA = {"r": ("contextual", "reliability"), "t_ret": ("contextual", "t_ret"),
+                 "goal": ("contextual", "goal_vectors"), "pos": ("arena", "landmarks")}
+
+
 def _episode_rows(legs: list[Path]) -> dict[str, Any]:
-    """Concatenate the per-episode datasets of the legs, in run order."""
-    rows: dict[str, list] = {k: [] for k in ("r", "t_ret", "goal", "pos", "outcome", "ticks")}
+    """Concatenate the per-episode datasets and events of the legs, in run order."""
+    with Trace(legs[0]) as t:  # the legs share the system: its names, arena and memory
+        ids = list(t.dataset_attrs("/modules/contextual/reliability")["landmark_ids"])
+        attrs = t.dataset_attrs("/modules/arena")
+        params = ContextualParams.model_validate(_contextual_params(t)).memory
+        dt = t.dt
+    data: dict[str, list] = {k: [] for k in _EPISODE_DATA}
+    outcome, ticks, violating = [], [], []
     for path in legs:
         with Trace(path) as t:
-            rows["r"].append(t.module("contextual", "reliability"))
-            rows["t_ret"].append(t.module("contextual", "t_ret"))
-            rows["goal"].append(t.module("contextual", "goal_vectors"))
-            rows["pos"].append(t.module("arena", "landmarks"))
-            eps = t.episodes
-            rows["outcome"] += [e["outcome"] for e in eps]
-            rows["ticks"] += [int(e["end_tick"] - e["start_tick"]) for e in eps]
-            ids = list(t.dataset_attrs("/modules/contextual/reliability")["landmark_ids"])
-            attrs = t.dataset_attrs("/modules/arena")
-            params = ContextualParams.model_validate(_contextual_params(t)).memory
-            dt = t.dt
+            for key, (module, name) in _EPISODE_DATA.items():
+                data[key].append(t.module(module, name))
+            outcome += [e["outcome"] for e in t.episodes]
+            ticks += [int(e["end_tick"] - e["start_tick"]) for e in t.episodes]
             # violating encounters (d > d_thr, eq. 12) and missing landmarks (d = 1)
-            rows.setdefault("violating", []).extend(
-                e for e in t.events() if e["kind"] == "missing" or (
-                    e["kind"] == "encounter" and e["payload"]["d"] is not None
-                    and e["payload"]["d"] > params.d_thr))
-    out = {k: (np.concatenate(v) if k in ("r", "t_ret", "goal", "pos") else v)
-           for k, v in rows.items()}
-    out.update(ids=ids, attrs=attrs, memory=params, dt=dt)
-    return out
+            violating += [e for e in t.events() if e["kind"] == "missing" or (
+                e["kind"] == "encounter" and e["payload"]["d"] is not None
+                and e["payload"]["d"] > params.d_thr)]
+    return {**{k: np.concatenate(v) for k, v in data.items()}, "outcome": outcome,
+            "ticks": ticks, "violating": violating, "ids": ids, "attrs": attrs,
+            "memory": params, "dt": dt}
 
 
 def _contextual_params(t: Trace) -> dict[str, Any]:
