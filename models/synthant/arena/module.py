@@ -1,94 +1,9 @@
-"""``synthant.arena``: the SyntheticAnt's body and world as a neurosim module.
+"""The ``synthant.arena`` module: robot, world and sensors stepped once per tick.
 
-A differential-drive robot in a pymunk arena (:mod:`synthant.world`) with walls, named
-landmarks that can be moved and removed between episodes, fixed obstacles, a nest and a feeder
-with an odour field. Each tick (``step``) the module reads the motor group, drives the robot for
-``dt`` with ``physics.substeps`` physics steps, senses (:mod:`synthant.sensors`) and writes its
-output ports, which reach their groups as excitatory input on the next tick. Feeder contact ends
-the episode with outcome ``"goal"``; timeouts are the simulator's.
-
-Ports
------
-All sizes come from the parameters; defaults in brackets. Every port is a flat float64 array.
-
-==================  =============  ===========================================================
-port                size           encoding
-==================  =============  ===========================================================
-``motor`` (input)   4              ``[forward, backward, left, right]`` rates, each clipped to
-                                   [0, 1]: ``v = v_max (forward - backward)`` (m/s) and
-                                   ``omega = omega_max (left - right)`` (rad/s, + is
-                                   counter-clockwise), then motor noise ``v (1 + N(0, s_v^2))``,
-                                   ``omega + N(0, s_w^2)``. Non-negative rates can drive and
-                                   steer both ways. A command acts after one physics substep
-                                   (``dt / substeps``, the motor latency).
-``proximity``       n rays [8]     ``1 - d/range`` in [0, 1], 0 when nothing is within
-                                   ``range`` [0.10 m]; ``d`` from the robot's rim. Ray k looks at
-                                   egocentric ``angles_deg[k]`` [0, 45, ..., 315]: 0 ahead, 2
-                                   left, 4 behind, 6 right. Walls, obstacles and landmarks.
-``camera_landmark`` pixels [180]   1 where a landmark is the nearest surface along the pixel's
-                                   centre ray, else 0 (occlusion by landmarks and obstacles).
-                                   Pixel i looks at egocentric ``-fov/2 + (i + 1/2) fov/P``
-                                   (counter-clockwise; 2 deg/pixel; 89|90 straddle ahead).
-``camera_hue``      pixels         that landmark's hue as a fraction of a turn, in [0, 1)
-                                   (``hue / 2 pi``, plus ``hue_noise_deg`` [3 deg] per landmark
-                                   per tick), 0 elsewhere. Default hues are never 0.
-``camera_occupancy`` pixels        1 where a landmark or an obstacle is seen, 0 for the wall
-                                   background.
-``camera_colour``   sectors x      retinotopic colour map, row-major ``[channels, sectors]``
-                    channels       (index ``k * sectors + s``): cell ``(s, k)`` = sum over
-                    [36 x 24]      the landmark pixels p of sector s of ``c_k(h_p)``, a von
-                                   Mises hue tuning centred at ``k / channels`` turns
-                                   (``colour_kappa`` [100]) normalised over k, so each landmark
-                                   pixel adds exactly 1. Sector s holds pixels
-                                   ``floor((i + 1/2) S / P) = s`` (10 deg; 17|18 straddle
-                                   ahead); channels are 15 deg of hue. 0 when nothing is seen.
-``compass``         cells [8]      ``(1 + cos(theta_c - 2 pi j / N)) / 2`` in [0, 1], with
-                                   ``theta_c = theta + N(0, noise^2)`` [2 deg]; decodes by the
-                                   population vector.
-``odometry``        2              ``[ds, theta_c]``: measured step this tick (m; displacement
-                                   projected on the mid-tick heading, times
-                                   ``1 + N(0, odometry.noise^2)``; negative when reversing) and
-                                   the same compass heading as ``compass`` (rad, [0, 2 pi)).
-``odometry_code``   cells          ``ds (1 + cos(theta_c - 2 pi j / N)) / 2`` (m): summed over
-                                   ticks it is a non-negative HDA population (spec §1.3); decode
-                                   from ``a_j - mean(a)``.
-``odour``           2              ``[left, right]`` odour ``C + N(0, noise^2)`` clipped at 0,
-                                   sensors ``lateral`` [0.03 m] left/right of the centre.
-``contact``         2              ``[nest, feeder]``: 1 while the robot's disc touches that
-                                   disc, else 0.
-==================  =============  ===========================================================
-
-Recorded: ``pose`` = ``[x, y, heading]`` (m, m, rad in (-pi, pi]) every recorded tick; per
-episode ``landmarks`` ``(L, 2)`` (NaN rows for removed landmarks). Events: ``manipulation``
-(per changed landmark, at episode start) and ``goal`` (at feeder contact).
-
-Parameters (YAML ``params:``; every key optional, defaults from spec §1.1, §5 and §10)::
-
-    arena:                        # layout, see synthant.layouts: kind A (default), C or explicit
-      kind: C
-      seed: 7                     # optional: fix the placement across system seeds
-    manipulations:                # see synthant.layouts
-      - {run: 22, remove: [M1, M2]}
-      - {run: 23, restore: [M1, M2]}
-    robot: {radius: 0.035, mass: 0.2}
-    physics: {substeps: 4, iterations: 10, max_force: 10.0, max_torque: 1.0, friction: 0.0,
-              collision_slop: 1.0e-4, wall_thickness: 0.5}
-    motor: {v_max: 0.15, omega_max: 2.0, speed_noise: 0.05, omega_noise: 0.05}
-    proximity: {angles_deg: [0, 45, 90, 135, 180, 225, 270, 315], range: 0.10}
-    camera: {pixels: 180, fov_deg: 360, max_range: null, hue_noise_deg: 3.0,
-             colour_sectors: 36, colour_channels: 24, colour_kappa: 100.0}
-    compass: {cells: 8, noise_deg: 2.0}
-    odometry: {noise: 0.05}
-    odour: {sigma: 0.25, noise: 0.01, lateral: 0.03, forward: 0.0}
-    start: {position: null, heading_deg: null}   # nest centre, heading drawn per episode
-    end_on_goal: true
-    replay: null                  # or path/to/track.csv (relative to the working directory)
-    replay_end: hold              # or "end": end the episode with "track_end"
-
-Random streams: per-tick noise comes from ``ctx.rng`` (drawn in blocks). Layout placements
-and each episode's displacements and start heading come from streams *derived* from the seed
-sequence of ``ctx.rng`` (keyed by purpose and episode index), so they depend only on the
-system seed and the episode index, not on how long earlier episodes ran.
+:class:`Arena` builds the layout and the pymunk world from :class:`ArenaParams`, drives the robot
+from the motor port, senses (:mod:`synthant.sensors`) into its output ports and publishes the
+arena's geometry for the modules that need it. The ports are documented in
+:mod:`synthant.arena`.
 """
 
 from __future__ import annotations
@@ -96,228 +11,24 @@ from __future__ import annotations
 import json
 import math
 import pickle
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
-from pydantic import Field, NonNegativeFloat, PositiveFloat, model_validator
 
 from neurosim.modules import Module, ModuleContext, Port
-from neurosim.types.base import Params
 from neurosim.types.registry import MODULES
 
-from . import sensors as S
-from .layouts import (
-    ArenaALayout,
-    LandmarkState,
-    LayoutParams,
-    Manipulation,
-    apply_manipulations,
-    build_layout,
-    inside,
-    layout_names,
-)
-from .replay import load_track
-from .world import PhysicsParams, RobotParams, World
-
-Vec2 = tuple[float, float]
+from .. import sensors as S
+from ..layouts import LandmarkState, apply_manipulations, build_layout
+from ..replay import load_track
+from ..world import World
+from .params import ArenaParams
 
 #: constant mixed into the derived seed sequences so they cannot collide with the simulator's
 #: own spawned children (which use small integer spawn keys)
 _STREAM_TAG = 0x5A4E7
 _LAYOUT, _MANIPULATION, _HEADING = 0, 1, 2
 _NOISE_BLOCK = 256  # ticks of noise drawn per Generator call: one call costs as much as a tick
-
-
-class MotorParams(Params):
-    """Motor port scaling and motor noise (spec §1.1).
-
-    Attributes
-    ----------
-    v_max : float
-        Forward speed (m/s) at ``forward = 1``: the cruise speed v0 = 0.15.
-    omega_max : float
-        Turn rate (rad/s) at ``left = 1``: 2.0.
-    speed_noise : float
-        Relative s.d. of the speed per tick, ``v (1 + N(0, 0.05^2))``.
-    omega_noise : float
-        S.d. (rad/s) of the turn rate per tick, ``omega + N(0, 0.05^2)``.
-    """
-
-    v_max: PositiveFloat = 0.15
-    omega_max: PositiveFloat = 2.0
-    speed_noise: NonNegativeFloat = 0.05
-    omega_noise: NonNegativeFloat = 0.05
-
-
-class ProximityParams(Params):
-    """Proximity ring.
-
-    Attributes
-    ----------
-    angles_deg : tuple of float
-        Egocentric ray angles (deg, counter-clockwise from ahead): 8 rays at 45 deg.
-    range : float
-        Range beyond the robot's rim (m), 0.10.
-    """
-
-    angles_deg: tuple[float, ...] = (0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0)
-    range: PositiveFloat = 0.10
-
-
-class CameraParams(Params):
-    """Panoramic 1-D camera.
-
-    Attributes
-    ----------
-    pixels : int
-        Number of pixels, 180 (2 deg each over 360 deg).
-    fov_deg : float
-        Field of view (deg), centred on the heading; 360.
-    max_range : float, optional
-        Nothing beyond this distance (m) is seen; unlimited by default.
-    hue_noise_deg : float
-        S.d. of the hue noise (deg), one draw per landmark per tick (spec §5: 3 deg). The
-        adaptive layer should not add hue noise again.
-    colour_sectors : int
-        Sectors of ``camera_colour`` across the field of view, 36 (10 deg each).
-    colour_channels : int
-        Hue channels of ``camera_colour``, 24 (15 deg of hue each).
-    colour_kappa : float
-        Von Mises concentration of the hue tuning, 100: a landmark's mass sits in 2-3
-        adjacent channels (93.8 % + 2 x 3.1 % for a hue on a channel centre, 2 x 49.9 %
-        between two; >= 96.9 % in the best pair of channels), so hues 36 deg (2.4 channels)
-        apart, as in arena A, hardly overlap.
-    """
-
-    pixels: int = Field(default=180, ge=1)
-    fov_deg: float = Field(default=360.0, gt=0.0, le=360.0)
-    max_range: PositiveFloat | None = None
-    hue_noise_deg: NonNegativeFloat = 3.0
-    colour_sectors: int = Field(default=36, ge=1)
-    colour_channels: int = Field(default=24, ge=1)
-    colour_kappa: float = Field(default=100.0, ge=0.0, le=10_000.0)
-
-
-class CompassParams(Params):
-    """Compass.
-
-    Attributes
-    ----------
-    cells : int
-        Cells of the cosine code (8, as the HDA's N_h); also the size of ``odometry_code``.
-    noise_deg : float
-        S.d. of the heading noise (deg), 2.
-    """
-
-    cells: int = Field(default=8, ge=1)
-    noise_deg: NonNegativeFloat = 2.0
-
-
-class OdometryParams(Params):
-    """Wheel odometry.
-
-    Attributes
-    ----------
-    noise : float
-        Relative s.d. of the measured step per tick (spec §1.1: "noise as above", 0.05).
-    """
-
-    noise: NonNegativeFloat = 0.05
-
-
-class OdourParams(Params):
-    """Odour field and sensors.
-
-    Attributes
-    ----------
-    sigma : float
-        Width (m) of ``C(x) = exp(-|x - x_f|^2 / (2 sigma^2))``: 0.25.
-    noise : float
-        Additive sensor noise s.d., 0.01.
-    lateral : float
-        Sensor offset to either side of the heading line (m), 0.03.
-    forward : float
-        Sensor offset ahead of the centre (m), 0.
-    """
-
-    sigma: PositiveFloat = 0.25
-    noise: NonNegativeFloat = 0.01
-    lateral: NonNegativeFloat = 0.03
-    forward: float = 0.0
-
-
-class StartParams(Params):
-    """Start pose of every episode.
-
-    Attributes
-    ----------
-    position : (float, float), optional
-        Start centre; the nest centre by default (spec §1.1).
-    heading_deg : float, optional
-        Start heading (deg); by default drawn uniformly per episode from the episode's stream.
-
-    In replay mode the track's first pose is the start instead.
-    """
-
-    position: Vec2 | None = None
-    heading_deg: float | None = None
-
-
-class ArenaParams(Params):
-    """Parameters of ``synthant.arena``.
-
-    Attributes
-    ----------
-    arena : layout
-        The arena layout (``kind: A`` by default, ``C`` or ``explicit``; see
-        :mod:`synthant.layouts`).
-    manipulations : list of Manipulation
-        Per-episode landmark changes (see :mod:`synthant.layouts`).
-    robot, physics, motor, proximity, camera, compass, odometry, odour, start : ...
-        See the respective classes.
-    end_on_goal : bool
-        End the episode with ``"goal"`` at feeder contact (True).
-    replay : str, optional
-        Path of a track CSV (columns t, x, y, heading; relative to the current working
-        directory, or absolute). If given the robot follows it and the motor port is ignored.
-    replay_end : {"hold", "end"}
-        At the end of the track, hold the last pose ("hold", the simulator's timeout ends the
-        episode) or end the episode with outcome ``"track_end"``.
-    """
-
-    arena: LayoutParams = Field(default_factory=ArenaALayout)
-    manipulations: tuple[Manipulation, ...] = ()
-    robot: RobotParams = RobotParams()
-    physics: PhysicsParams = PhysicsParams()
-    motor: MotorParams = MotorParams()
-    proximity: ProximityParams = ProximityParams()
-    camera: CameraParams = CameraParams()
-    compass: CompassParams = CompassParams()
-    odometry: OdometryParams = OdometryParams()
-    odour: OdourParams = OdourParams()
-    start: StartParams = StartParams()
-    end_on_goal: bool = True
-    replay: str | None = None
-    replay_end: Literal["hold", "end"] = "hold"
-
-    @model_validator(mode="after")
-    def _check(self) -> ArenaParams:
-        names = set(layout_names(self.arena))
-        w, h = self.arena.width, self.arena.height
-        for k, m in enumerate(self.manipulations):
-            unknown = [n for n in m.names() if n not in names]
-            if unknown:
-                raise ValueError(f"manipulations[{k}]: unknown landmark(s) {', '.join(unknown)}; "
-                                 f"known: {', '.join(sorted(names))}")
-            for n, (x, y) in m.move.items():
-                if not inside(x, y, w, h):
-                    raise ValueError(f"manipulations[{k}]: move {n} to ({x}, {y}) is outside "
-                                     f"the {w} x {h} m arena")
-        if self.start.position is not None:
-            x, y = self.start.position
-            if not inside(x, y, w, h):
-                raise ValueError(f"start.position ({x}, {y}) is outside the arena")
-        return self
 
 
 def _base_seed_sequence(rng: np.random.Generator) -> np.random.SeedSequence:
