@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -392,7 +393,8 @@ def _build_modules(spec: SystemSpec, groups: dict[str, Group], modout: np.ndarra
         if m is None:
             continue
         comp = m._module
-        ctx = ModuleContext(name=pname, dt=spec.dt, rng=stream(seed, "module", pname))
+        ctx = ModuleContext(name=pname, dt=spec.dt, rng=stream(seed, "module", pname),
+                            seed=seed)
         base = ("processes", pname, "module")
         try:
             module = comp.cls(comp.params, ctx)
@@ -427,6 +429,9 @@ def _build_modules(spec: SystemSpec, groups: dict[str, Group], modout: np.ndarra
                     arrays[port] = modout[g.cells] if not g.module_inputs else np.zeros(p.size)
                     g.module_inputs.append(arrays[port])
         out[pname] = BoundModule(pname, module, ctx, inputs, outputs, proc.every, proc.offset)
+    peers = MappingProxyType({name: bm.module for name, bm in out.items()})
+    for bm in out.values():
+        bm.ctx.peers = peers
     return out
 
 

@@ -11,12 +11,18 @@ under ``plugins:`` in the system file.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any, ClassVar
 
 import numpy as np
 
+from .seeding import stream
 from .types.base import Params
+
+#: An event as a module emits it: (tick, episode, kind, payload).
+Event = tuple[int, int, str, dict[str, Any]]
 
 
 @dataclass(frozen=True)
@@ -39,17 +45,46 @@ class ModuleContext:
         Seconds per tick.
     rng : numpy.random.Generator
         The module's own random stream, derived from the system seed.
+    seed : int
+        The system seed, from which :meth:`stream` derives the named streams.
     tick, episode : int
         Current tick and episode index, kept up to date by the simulator.
+    peers : Mapping of str to Module
+        Every module of the system by process name (read-only), set by the build once all
+        modules exist: available in :meth:`Module.init` and later, not in ``__init__``. A
+        module may read the facts another one publishes (e.g. the arena's geometry).
     """
 
     name: str
     dt: float
     rng: np.random.Generator
+    seed: int = 0
     tick: int = 0
     episode: int = 0
     outcome: str | None = None
-    events: list = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
+    peers: Mapping[str, Module] = field(default_factory=lambda: MappingProxyType({}))
+
+    def stream(self, name: str, *keys: int | str) -> np.random.Generator:
+        """Return the module's random stream ``name`` (with optional sub-keys), e.g. per episode.
+
+        The stream derives from the system seed, the process name, ``name`` and ``keys`` alone:
+        the same arguments give the same numbers on every call, whatever was drawn before, and
+        different names or keys give independent streams (``ctx.stream("episode", k)``).
+
+        Parameters
+        ----------
+        name : str
+            What the stream is for, e.g. ``"episode"`` or ``"noise"``.
+        *keys : int or str
+            Further keys, e.g. the episode index (integers in [0, 2**32)).
+
+        Returns
+        -------
+        numpy.random.Generator
+            A fresh generator at the start of that stream.
+        """
+        return stream(self.seed, "module", self.name, name, *keys)
 
     def end_episode(self, outcome: str) -> None:
         """Ask the simulator to end the current episode after this tick (e.g. ``"goal"``)."""
@@ -75,7 +110,7 @@ class Module:
     type_name: ClassVar[str]
     Params: ClassVar[type[Params]] = Params
 
-    def __init__(self, params: Params, ctx: ModuleContext):
+    def __init__(self, params: Params, ctx: ModuleContext) -> None:
         self.params = params
         self.ctx = ctx
         self.inputs: dict[str, Port] = {}

@@ -8,10 +8,10 @@ loop (Nengo style): the closure touches arrays only.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from typing import ClassVar
+from typing import Annotated, ClassVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
 Step = Callable[[], None]
 
@@ -31,6 +31,18 @@ def check_vectors(arrays: Iterable[tuple[str, np.ndarray]], what: str, unit: str
         elif a.shape[0] != n:
             raise ValueError(f"{what} '{name}' has {a.shape[0]} {unit}, expected {n}")
     return 0 if n is None else n
+
+
+def _not_bool(value: object) -> object:
+    # pydantic's lax float accepts True/False as 1.0/0.0; in a system file that is always a
+    # typo (e.g. ``threshold: yes``), so reject it before coercion.
+    if isinstance(value, bool):
+        raise ValueError("expected a number, got a boolean")
+    return value
+
+
+#: A finite real number for parameter fields (ints accepted, booleans, inf and NaN rejected).
+Real = Annotated[float, BeforeValidator(_not_bool), Field(allow_inf_nan=False)]
 
 
 class Params(BaseModel):

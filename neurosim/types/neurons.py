@@ -18,13 +18,13 @@ Parameter models keep IQR's defaults and enforce only the ranges IQR's equations
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Annotated, ClassVar
+from typing import ClassVar
 
 import numpy as np
-from pydantic import BeforeValidator, Field
+from pydantic import Field
 
 from ..errors import SimulationError
-from .base import NeuronType, Step, check_vectors
+from .base import NeuronType, Real, Step, check_vectors
 from .base import Params as BaseParams
 from .registry import NEURONS
 
@@ -33,21 +33,8 @@ __all__ = [
     "LinearThreshold",
     "PyramidalApicalShunt",
     "RandomSpike",
-    "Real",
     "Sigmoid",
 ]
-
-
-def _not_bool(value: object) -> object:
-    # pydantic's lax float accepts True/False as 1.0/0.0; in a system file that is always a
-    # typo (e.g. ``threshold: yes``), so reject it before coercion.
-    if isinstance(value, bool):
-        raise ValueError("expected a number, got a boolean")
-    return value
-
-
-#: A finite real number (ints accepted, booleans, inf and NaN rejected).
-Real = Annotated[float, BeforeValidator(_not_bool), Field(allow_inf_nan=False)]
 
 
 # --------------------------------------------------------------------------------------------

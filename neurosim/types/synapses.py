@@ -18,8 +18,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from .base import Params as BaseParams
-from .base import Step, SynapseType, check_vectors
-from .neurons import Real
+from .base import Real, Step, SynapseType, check_vectors
 from .registry import SYNAPSES
 
 __all__ = ["ApicalShunt", "FixedWeight", "Hebbian"]

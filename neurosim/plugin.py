@@ -1,0 +1,98 @@
+"""The plugin API: everything a neurosim plugin imports, from this one module.
+
+A plugin is an installed package announcing itself in the entry-point group
+``neurosim.plugins`` with a callable that registers its types, e.g. in ``pyproject.toml``::
+
+    [project.entry-points."neurosim.plugins"]
+    mymodel = "mymodel:register"
+
+A system lists the plugins it needs under ``plugins:``; the build then calls ``register()``
+(once per process) before it looks up the ``type:`` names. ``register`` imports the plugin's
+modules, whose classes register themselves by name in the registries below. Names are
+namespaced by the plugin (``"mymodel.arena"``).
+
+What a plugin can add:
+
+Module (external process)
+    Subclass :class:`Module`, give it a ``Params`` model (a subclass of :class:`Params`, fields
+    typed with :data:`Real`, :func:`Field` and the constrained numbers), set ``self.inputs`` and
+    ``self.outputs`` (name -> :class:`Port`) in ``__init__`` and implement ``step``; register
+    it with ``@MODULES.register("mymodel.name")``. The :class:`ModuleContext` (``self.ctx``)
+    gives the time step, the tick and episode, named random streams
+    (``ctx.stream("episode", k)``: the same numbers for the same arguments, independent of what
+    was drawn before), the other modules (``ctx.peers``, from ``init`` on), and the ways to talk
+    back: ``ctx.end_episode(outcome)`` and ``ctx.emit(kind, **payload)``.
+Neuron or synapse type
+    Subclass :class:`NeuronType` or :class:`SynapseType` with a ``Params`` model and a
+    ``make_step`` that binds the state arrays once (check them with :func:`check_vectors`) and
+    returns a :data:`Step` closure; register with ``@NEURONS.register(...)`` or
+    ``@SYNAPSES.register(...)``. Patterns, arborizations and functions have their registries too.
+Plot kind
+    A function ``f(trace, args) -> matplotlib.figure.Figure`` registered with
+    ``@PLOTS.register("kind")``; it reads the :class:`Trace` and the parsed options ``args``.
+
+Errors: raise :class:`ConfigError` for bad user input (parameters, options) and
+:class:`SimulationError` for a failure during a run; both become one clear CLI message.
+"""
+
+from __future__ import annotations
+
+from pydantic import (
+    Field,
+    NonNegativeFloat,
+    NonNegativeInt,
+    PositiveFloat,
+    PositiveInt,
+    field_validator,
+    model_validator,
+)
+
+from .errors import ConfigError, Location, SimulationError
+from .modules import Event, Module, ModuleContext, Port
+from .plot import PLOTS, episode_rows, new_figure, select_episodes
+from .trace import Trace
+from .types.base import NeuronType, Params, Real, Step, SynapseType, check_vectors
+from .types.registry import (
+    ARBORIZATIONS,
+    FUNCTIONS,
+    MODULES,
+    NEURONS,
+    PATTERNS,
+    SYNAPSES,
+    Registry,
+)
+
+__all__ = [
+    "ARBORIZATIONS",
+    "FUNCTIONS",
+    "MODULES",
+    "NEURONS",
+    "PATTERNS",
+    "PLOTS",
+    "SYNAPSES",
+    "ConfigError",
+    "Event",
+    "Field",
+    "Location",
+    "Module",
+    "ModuleContext",
+    "NeuronType",
+    "NonNegativeFloat",
+    "NonNegativeInt",
+    "Params",
+    "Port",
+    "PositiveFloat",
+    "PositiveInt",
+    "Real",
+    "Registry",
+    "SimulationError",
+    "Step",
+    "SynapseType",
+    "Trace",
+    "check_vectors",
+    "episode_rows",
+    "field_validator",
+    "model_validator",
+    "new_figure",
+    "select_episodes",
+]
