@@ -1,13 +1,12 @@
 import os
-import sys
 from pathlib import Path
 
 import matplotlib
 import pytest
 
 matplotlib.use("Agg")
+# tests import the installed packages (`pip install -e .`): a packaging error fails here too
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "models"))  # `synthant` importable even without an install
 os.environ.setdefault("PYTHONHASHSEED", "0")
 
 

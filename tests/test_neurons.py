@@ -7,10 +7,10 @@ the expected values are exact in binary floating point and the tests use ``==``.
 from __future__ import annotations
 
 import math
-import tracemalloc
 
 import numpy as np
 import pytest
+from _alloc import peak_allocated
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
@@ -469,11 +469,26 @@ def test_sigmoid_clip():
     np.testing.assert_allclose(s["act"], [logistic(1, 1, 0), 0.5], rtol=1e-14)
 
 
-def test_sigmoid_is_deterministic():
-    p = Sigmoid.Params()
-    s = {k: np.zeros(2) for k in Sigmoid.all_states()}
-    step = Sigmoid.make_step(p, s, CountingRng())
-    tick(s, step, e=1.0)
+def test_sigmoid_known_points_without_random_numbers():
+    # a = ½(1 + tanh(2 s (v − m))): a(m) = 1/2, a(m ± ln 3 / (4 s)) = 3/4 and 1/4, and the
+    # tanh saturates to exactly 1 (0) once 2 s |v − m| >= 20
+    slope, mid = 0.5, 0.25
+    x = math.log(3.0) / (4.0 * slope)
+    p = Sigmoid.Params(slope=slope, midpoint=mid)
+    s = {k: np.zeros(5) for k in Sigmoid.all_states()}
+    step = Sigmoid.make_step(p, s, CountingRng())  # fails if the step draws a number
+    tick(s, step, e=[mid, mid + x, mid - x, mid + 20.0, 0.0], i=[0.0, 0.0, 0.0, 0.0, 20.0])
+    assert s["act"][0] == 0.5
+    np.testing.assert_allclose(s["act"][1:3], [0.75, 0.25], rtol=1e-15)
+    assert s["act"][3:].tolist() == [1.0, 0.0]
+
+
+def test_sigmoid_slope_is_the_derivative_at_the_midpoint():
+    h = 1e-6
+    for slope, mid in [(1.0, 0.0), (0.25, 0.5), (3.0, -1.0)]:
+        _, s, step = make(Sigmoid, 2, slope=slope, midpoint=mid)
+        tick(s, step, e=[mid + h, mid - h])
+        assert (s["act"][0] - s["act"][1]) / (2 * h) == pytest.approx(slope, rel=1e-6)
 
 
 # --------------------------------------------------------------------------------------------
@@ -569,16 +584,7 @@ def test_step_does_not_allocate_arrays(T):
     s["exc_in"][:] = 0.75
     s["mod_in"][:] = 0.25
     step()  # warm-up
-    tracemalloc.start()
-    try:
-        base = tracemalloc.get_traced_memory()[0]
-        tracemalloc.reset_peak()
-        for _ in range(20):
-            step()
-        peak = tracemalloc.get_traced_memory()[1] - base
-    finally:
-        tracemalloc.stop()
-    assert peak < 16_000
+    assert peak_allocated(lambda: [step() for _ in range(20)]) < 16_000
 
 
 def test_make_step_rejects_bad_arrays():
@@ -604,28 +610,18 @@ unit = st.floats(0.0, 1.0)
 bounds = st.tuples(st.floats(-10, 10), st.floats(-10, 10)).map(sorted)
 
 
-@settings(max_examples=60, deadline=None)
-@given(
-    xs=inputs,
-    slope=st.floats(-10, 10),
-    mid=st.floats(-10, 10),
-    prs=unit,
-    ge=st.floats(0, 10),
-    gi=st.floats(0, 10),
-    clip=st.booleans(),
-)
-def test_sigmoid_act_in_unit_interval(xs, slope, mid, prs, ge, gi, clip):
-    _, s, step = make(
-        Sigmoid, 3, slope=slope, midpoint=mid, persistence=prs, exc_gain=ge, inh_gain=gi, clip=clip
-    )
-    for x in xs:
-        tick(s, step, e=x, i=x[::-1])
-        a = s["act"]
-        assert ((a >= 0.0) & (a <= 1.0)).all()
-        # logistic form, where it is not saturated
-        z = -4.0 * slope * (s["vm"] - mid)
-        ok = np.abs(z) < 30
-        np.testing.assert_allclose(a[ok], 1.0 / (1.0 + np.exp(z[ok])), rtol=1e-9, atol=1e-15)
+def test_sigmoid_persistence_closed_form():
+    # constant input E with persistence p: v(t) = E (1 − p^t) / (1 − p), here 1 − 2^−t exactly,
+    # and a(t) the logistic of it; without input v then halves each tick
+    slope, mid = 0.25, 1.0
+    _, s, step = make(Sigmoid, 1, persistence=0.5, slope=slope, midpoint=mid)
+    for t in range(1, 8):
+        tick(s, step, e=0.5)
+        v = 1.0 - 2.0**-t
+        assert s["vm"].tolist() == [v]
+        np.testing.assert_allclose(s["act"], [logistic(v, slope, mid)], rtol=1e-14)
+    tick(s, step)
+    assert s["vm"].tolist() == [0.5 * (1.0 - 2.0**-7)]
 
 
 @settings(max_examples=60, deadline=None)

@@ -15,12 +15,12 @@ import subprocess
 import sys
 import tempfile
 import time
-import tracemalloc
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
+from _alloc import peak_allocated
 from _kill_writer import (
     EPISODE_EVERY,
     EVENT_EVERY,
@@ -275,12 +275,13 @@ def test_memory_is_bounded_independent_of_run_length(tmp_path):
             background=False,
         )
         rec.open()
-        tracemalloc.start()
-        for t in range(T):
-            src[0] = t
-            rec.record(t)
-        _, top = tracemalloc.get_traced_memory()
-        tracemalloc.stop()
+
+        def record_all() -> None:
+            for t in range(T):
+                src[0] = t
+                rec.record(t)
+
+        top = peak_allocated(record_all)
         rec.close()
         return rec.buffer_nbytes, top
 

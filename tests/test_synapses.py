@@ -6,10 +6,9 @@ here by writing into the bound arrays before each call.
 
 from __future__ import annotations
 
-import tracemalloc
-
 import numpy as np
 import pytest
+from _alloc import peak_allocated
 from pydantic import ValidationError
 
 from neurosim.types.neurons import PyramidalApicalShunt
@@ -278,16 +277,7 @@ def test_step_does_not_allocate_arrays(T, params):
     for v in y.values():
         v[:] = 0.5
     step()
-    tracemalloc.start()
-    try:
-        base = tracemalloc.get_traced_memory()[0]
-        tracemalloc.reset_peak()
-        for _ in range(20):
-            step()
-        peak = tracemalloc.get_traced_memory()[1] - base
-    finally:
-        tracemalloc.stop()
-    assert peak < 16_000
+    assert peak_allocated(lambda: [step() for _ in range(20)]) < 16_000
 
 
 def test_make_step_rejects_bad_arrays():
