@@ -29,6 +29,7 @@ test-slow: $(BIN)/neurosim
 
 lint: $(BIN)/neurosim
 	$(BIN)/ruff check neurosim models tests tools
+	$(BIN)/mypy -p neurosim -p synthant
 
 reproduce: $(BIN)/neurosim
 	$(BIN)/python tools/reproduce_paper.py --seeds $(SEEDS) --experiments $(EXPERIMENTS) \
@@ -38,4 +39,4 @@ bench: $(BIN)/neurosim
 	$(BIN)/python tools/bench_engine.py
 
 clean:
-	rm -rf $(VENV) traces results .pytest_cache *.egg-info
+	rm -rf $(VENV) traces results .pytest_cache .mypy_cache *.egg-info
