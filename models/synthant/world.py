@@ -27,7 +27,7 @@ from pydantic import Field, NonNegativeFloat, PositiveFloat
 
 from neurosim.types.base import Params
 
-from .layouts import Layout
+from .layouts.resolved import Layout
 
 #: collision categories (pymunk ShapeFilter bits)
 CAT_ROBOT, CAT_WALL, CAT_LANDMARK, CAT_OBSTACLE, CAT_ZONE = 1, 2, 4, 8, 16
