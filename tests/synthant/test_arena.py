@@ -535,3 +535,29 @@ def test_outputs_are_written_into_the_given_arrays():
     fresh = {k: np.zeros(v.size) for k, v in outs.items()}
     m.step({"motor": np.zeros(4)}, fresh)
     assert fresh["proximity"][0] == pytest.approx(prox[0])
+
+
+def test_geometry_is_derived_from_the_parameters():
+    m, _, _ = make(arena={"kind": "C", "landmark_radius": 0.05},
+                   camera={"pixels": 90, "fov_deg": 180}, encounter={"radius": 0.4})
+    g = m.geometry()
+    assert (g.width, g.height) == (3.0, 1.2)
+    assert g.diagonal == pytest.approx(math.hypot(3.0, 1.2))
+    assert g.landmark_radius == 0.05 and set(m.layout.radii) == {0.05}
+    assert g.pixels == 90 and g.pixel_width == pytest.approx(math.radians(2.0))
+    assert (g.r_det, g.hysteresis, g.robot_radius) == (0.4, 0.05, 0.035)
+    # the default arena A: 3 x 3 m, the spec's r_det, 2 deg pixels
+    d = make()[0].geometry()
+    assert d.diagonal == pytest.approx(3.0 * math.sqrt(2.0)) and d.r_det == 0.30
+    assert d.pixel_width == pytest.approx(math.radians(2.0))
+
+
+def test_geometry_landmark_pixels_match_the_camera():
+    # a landmark straight ahead at distance d covers the pixels whose centre rays hit it
+    m, outs, _ = make(arena={**EMPTY, "landmarks": [{"name": "a", "position": [1.3, 0.5]}]},
+                      start={"position": [0.4, 0.5], "heading_deg": 0.0})
+    g = m.geometry()
+    seen = outs["camera_landmark"].sum()
+    assert abs(seen - g.landmark_pixels(0.9)) <= 1.0
+    assert g.landmark_pixels(0.30) == pytest.approx(7.66, abs=0.01)  # adaptive.yaml's w(r_det)
+    assert g.landmark_pixels(0.01) == pytest.approx(180.0)

@@ -62,6 +62,11 @@ Recorded: ``pose`` = ``[x, y, heading]`` (m, m, rad in (-pi, pi]) every recorded
 episode ``landmarks`` ``(L, 2)`` (NaN rows for removed landmarks). Events: ``manipulation``
 (per changed landmark, at episode start) and ``goal`` (at feeder contact).
 
+Published: :meth:`Arena.geometry` returns an :class:`ArenaFacts` (arena size and diagonal,
+landmark radius, camera pixel width, encounter radius r_det and hysteresis, robot radius), the
+one source of these numbers for the contextual module and the memory (``ctx.peers`` in their
+``init()``).
+
 Parameters (YAML ``params:``; every key optional, defaults from spec §1.1, §5 and §10)::
 
     arena:                        # layout, see synthant.layouts: kind A (default), C or explicit
@@ -81,6 +86,7 @@ Parameters (YAML ``params:``; every key optional, defaults from spec §1.1, §5 
     odometry: {noise: 0.05}
     odour: {sigma: 0.25, noise: 0.01, lateral: 0.03, forward: 0.0}
     start: {position: null, heading_deg: null}   # nest centre, heading drawn per episode
+    encounter: {radius: 0.30, hysteresis: 0.05}  # r_det, published by geometry()
     end_on_goal: true
     replay: null                  # or path/to/track.csv (relative to the working directory)
     replay_end: hold              # or "end": end the episode with "track_end"
@@ -91,11 +97,13 @@ sequence of ``ctx.rng`` (keyed by purpose and episode index), so they depend onl
 system seed and the episode index, not on how long earlier episodes ran.
 """
 
+from .geometry import ArenaFacts
 from .module import Arena
 from .params import (
     ArenaParams,
     CameraParams,
     CompassParams,
+    EncounterParams,
     MotorParams,
     OdometryParams,
     OdourParams,
@@ -105,9 +113,11 @@ from .params import (
 
 __all__ = [
     "Arena",
+    "ArenaFacts",
     "ArenaParams",
     "CameraParams",
     "CompassParams",
+    "EncounterParams",
     "MotorParams",
     "OdometryParams",
     "OdourParams",

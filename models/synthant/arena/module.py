@@ -22,6 +22,7 @@ from .. import sensors as S
 from ..layouts import LandmarkState, apply_manipulations, build_layout
 from ..replay import load_track
 from ..world import World
+from .geometry import ArenaFacts
 from .params import ArenaParams
 
 #: constant mixed into the derived seed sequences so they cannot collide with the simulator's
@@ -210,6 +211,20 @@ class Arena(Module):
     def recordables(self) -> dict[str, np.ndarray]:
         """``pose``: ``[x, y, heading]`` of the robot, updated in place every step."""
         return {"pose": self.pose}
+
+    def geometry(self) -> ArenaFacts:
+        """Publish the arena's geometry for other modules (read through ``ctx.peers``).
+
+        Derived from the parameters and the built layout, so it is the same on every call.
+        """
+        p, lay = self.params, self.layout
+        return ArenaFacts(
+            width=lay.width, height=lay.height, diagonal=math.hypot(lay.width, lay.height),
+            landmark_radius=p.arena.landmark_radius, pixels=p.camera.pixels,
+            pixel_width=math.radians(p.camera.fov_deg) / p.camera.pixels,
+            r_det=p.encounter.radius, hysteresis=p.encounter.hysteresis,
+            robot_radius=p.robot.radius,
+        )
 
     def trace_attrs(self) -> dict[str, Any]:
         """Arena geometry for plots: size, nest, feeder, landmarks, obstacles."""

@@ -155,6 +155,24 @@ class StartParams(Params):
     heading_deg: float | None = None
 
 
+class EncounterParams(Params):
+    """What counts as an encounter with a landmark (spec §1.4), published for other modules.
+
+    The arena does not use these itself: :meth:`synthant.arena.Arena.geometry` publishes them
+    with the geometry, so the contextual module and the memory share one value.
+
+    Attributes
+    ----------
+    radius : float
+        Encounter radius r_det (m, centre to centre): 0.30.
+    hysteresis : float
+        A re-encounter counts only after the robot has left ``radius + hysteresis`` (m): 0.05.
+    """
+
+    radius: PositiveFloat = 0.30
+    hysteresis: NonNegativeFloat = 0.05
+
+
 class ArenaParams(Params):
     """Parameters of ``synthant.arena``.
 
@@ -165,7 +183,7 @@ class ArenaParams(Params):
         :mod:`synthant.layouts`).
     manipulations : list of Manipulation
         Per-episode landmark changes (see :mod:`synthant.layouts`).
-    robot, physics, motor, proximity, camera, compass, odometry, odour, start : ...
+    robot, physics, motor, proximity, camera, compass, odometry, odour, start, encounter : ...
         See the respective classes.
     end_on_goal : bool
         End the episode with ``"goal"`` at feeder contact (True).
@@ -188,6 +206,7 @@ class ArenaParams(Params):
     odometry: OdometryParams = OdometryParams()
     odour: OdourParams = OdourParams()
     start: StartParams = StartParams()
+    encounter: EncounterParams = EncounterParams()
     end_on_goal: bool = True
     replay: str | None = None
     replay_end: Literal["hold", "end"] = "hold"
