@@ -120,14 +120,8 @@ from neurosim.types.base import Params
 from neurosim.types.registry import MODULES
 
 from .levy import LevyParams, LevySearch
-from .memory import (
-    AnswerGrid,
-    ContextualMemory,
-    MemoryParams,
-    decode_hda,
-    directions,
-    mixture_density,
-)
+from .memory import AnswerGrid, ContextualMemory, MemoryParams, mixture_density
+from .popcode import centroid_angle, decode_angle, decode_vector, vector_code
 
 _MODE_NONE, _MODE_VECTOR, _MODE_MEMORY, _MODE_SEARCH = 0.0, 1.0, 2.0, 3.0
 _NOISE_BLOCK = 256  # route-noise draws per Generator call (a call costs as much as a draw)
@@ -231,28 +225,6 @@ class ContextualParams(Params):
     landmarks: dict[str, float] | None = None
     route_noise: RouteNoiseParams = Field(default_factory=RouteNoiseParams)
     search_steer_length: PositiveFloat = 0.5
-
-
-def vector_code(v, n: int) -> np.ndarray:
-    """Encode a 2-vector as ``h_j = D cos(φ − φ_j)`` (the ``home_vec`` code), φ_j = 2πj/n."""
-    return directions(n) @ np.asarray(v, dtype=float)
-
-
-def decode_heading(compass) -> float:
-    """Decode the compass code ``(1 + cos(θ − φ_j))/2`` by the population vector (rad)."""
-    c = np.asarray(compass, dtype=float)
-    x, y = (c - c.mean()) @ directions(c.size)
-    return math.atan2(float(y), float(x))
-
-
-def bearing_centroid(bearing) -> float | None:
-    """Circular centroid of the sector profile (egocentric rad), None when it is empty."""
-    b = np.asarray(bearing, dtype=float)
-    if not (b > 0).any():
-        return None
-    s = b.size
-    beta = -np.pi + (np.arange(s) + 0.5) * 2.0 * np.pi / s
-    return math.atan2(float(b @ np.sin(beta)), float(b @ np.cos(beta)))
 
 
 def landmark_range(size: float, radius: float, pixel_deg: float = 2.0) -> float | None:
@@ -442,8 +414,8 @@ class Contextual(Module):
         """Handle one tick: encounters, missing check, search, feeder contact; write outputs."""
         p = self.params
         tick = int(self.ctx.tick)
-        pos = decode_hda(np.ravel(inputs["hda_global"]))
-        heading = decode_heading(np.ravel(inputs["compass"]))
+        pos = decode_vector(np.ravel(inputs["hda_global"]))
+        heading = decode_angle(np.ravel(inputs["compass"]))
         self.position[:] = pos
         enc = np.ravel(inputs["encounter_id"]).astype(float)
         on = enc > 0.5
@@ -473,7 +445,7 @@ class Contextual(Module):
         bmap = np.reshape(inputs["bearing_map"], (p.channels, p.sectors))
         for k in sorted(self._pending):
             waited, b_snap, g_snap = self._pending[k]
-            beta = bearing_centroid(bmap.take([k - 1, k, k + 1], axis=0, mode="wrap").sum(0))
+            beta = centroid_angle(bmap.take([k - 1, k, k + 1], axis=0, mode="wrap").sum(0))
             rho = landmark_range(float(size[k]), p.landmark_radius, p.pixel_deg)
             complete = rho is not None and beta is not None
             if not complete and on[k] and waited < p.geometry_wait:

@@ -5,8 +5,9 @@ import pickle
 
 import numpy as np
 import pytest
-from synthant.contextual import Contextual, ContextualParams, decode_heading, vector_code
-from synthant.memory import MemoryParams, decode_hda
+from synthant.contextual import Contextual, ContextualParams
+from synthant.memory import MemoryParams
+from synthant.popcode import decode_angle, decode_vector, vector_code
 
 import neurosim
 from neurosim.build import build
@@ -105,12 +106,12 @@ class Driver:
 
 
 def dec(code):
-    return decode_hda(code)
+    return decode_vector(code)
 
 
 def test_helpers_decode():
     np.testing.assert_allclose(dec(hda_for((0.7, -0.2))), [0.7, -0.2], atol=1e-12)
-    assert decode_heading(compass_for(2.5)) == pytest.approx(2.5)
+    assert decode_angle(compass_for(2.5)) == pytest.approx(2.5)
 
 
 def test_p_obs_is_the_geometry():
@@ -169,7 +170,7 @@ def test_encounter_waits_for_its_bearing_with_edge_snapshots():
     (ev,) = d.events("encounter")
     assert [ev["x"], ev["y"]] == pytest.approx([1.4, 0.0])  # pose of the geometry tick
     seg = d.mod.memory.stm[-1]
-    np.testing.assert_allclose(decode_hda(seg.B), [0.4, 0.1], atol=1e-12)
+    np.testing.assert_allclose(decode_vector(seg.B), [0.4, 0.1], atol=1e-12)
     np.testing.assert_allclose(seg.G, [1.0, 0.0], atol=1e-12)
 
 

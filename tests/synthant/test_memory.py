@@ -14,7 +14,6 @@ from synthant.memory import (
     MemoryParams,
     answer_from,
     components_from,
-    decode_hda,
     hda_path,
     mixture_density,
     variances,
@@ -67,13 +66,6 @@ def test_defaults_follow_spec_and_section_10():
     assert math.sqrt(vp0) == pytest.approx(0.5 * D) and math.sqrt(vp1) == pytest.approx(0.05 * D)
     with pytest.raises(ValueError):
         MemoryParams(bogus=1)
-
-
-def test_decode_hda_is_exact_and_offset_blind():
-    v = np.array([0.3, -1.7])
-    np.testing.assert_allclose(decode_hda(hda(v, offset=5.0)), v, atol=1e-12)
-    square = sum(hda(s) for s in ([1, 0], [0, 1], [-1, 0], [0, -1]))
-    np.testing.assert_allclose(decode_hda(square), 0, atol=1e-12)
 
 
 def test_through_nest_combination_equals_G_goal_minus_G_j():
