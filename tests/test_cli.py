@@ -1,12 +1,12 @@
 """The command line: outputs untouched by bad input, exit codes, schedule, weights files,
 checkpoints through the CLI, plugins."""
 
-import _modules  # noqa: F401  (registers test.echo)
 import h5py
 import numpy as np
 import pytest
 
 import neurosim
+import tests._modules  # noqa: F401  (registers test.echo)
 from neurosim.build import build
 from neurosim.cli import main
 from neurosim.plugins import available

@@ -3,7 +3,6 @@
 import subprocess
 import sys
 
-import _modules  # noqa: F401  (registers test.echo)
 import h5py
 import numpy as np
 import pytest
@@ -11,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import neurosim
+import tests._modules  # noqa: F401  (registers test.echo)
 from neurosim.build import build
 from neurosim.errors import SimulationError
 from neurosim.simulator import Simulator

@@ -1,10 +1,10 @@
 """The fused build: batched groups and fused linear propagation change no bit of the result."""
 
-import _modules  # noqa: F401  (registers test.echo)
 import numpy as np
 import pytest
 
 import neurosim
+import tests._modules  # noqa: F401  (registers test.echo)
 from neurosim.build import build
 from neurosim.errors import ConfigError, SimulationError
 from neurosim.simulator import Simulator

@@ -10,7 +10,6 @@ import math
 
 import numpy as np
 import pytest
-from _alloc import peak_allocated
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
@@ -24,6 +23,7 @@ from neurosim.types.neurons import (
     Sigmoid,
 )
 from neurosim.types.registry import NEURONS
+from tests._alloc import peak_allocated
 
 ALL = [LinearThreshold, IntegrateFire, RandomSpike, Sigmoid, PyramidalApicalShunt]
 

@@ -20,15 +20,6 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from _alloc import peak_allocated
-from _kill_writer import (
-    EPISODE_EVERY,
-    EVENT_EVERY,
-    expected_act,
-    expected_event,
-    expected_landmarks,
-    expected_pose,
-)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -36,6 +27,15 @@ import neurosim.record as record_module
 from neurosim.errors import ConfigError, SimulationError
 from neurosim.record import EpisodeSeries, Recorder, Series
 from neurosim.trace import Trace
+from tests._alloc import peak_allocated
+from tests._kill_writer import (
+    EPISODE_EVERY,
+    EVENT_EVERY,
+    expected_act,
+    expected_event,
+    expected_landmarks,
+    expected_pose,
+)
 
 HELPER = Path(__file__).with_name("_kill_writer.py")
 ROOT = Path(__file__).resolve().parents[1]

@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _alloc import peak_allocated
 from pydantic import ValidationError
 
 from neurosim.types.neurons import PyramidalApicalShunt
 from neurosim.types.registry import SYNAPSES
 from neurosim.types.synapses import ApicalShunt, FixedWeight, Hebbian
+from tests._alloc import peak_allocated
 
 
 def make(T, n, **params):

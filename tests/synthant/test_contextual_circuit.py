@@ -6,7 +6,6 @@ import pytest
 
 import neurosim
 from neurosim.build import build
-from neurosim.cli import main
 from neurosim.trace import Trace
 
 EXPERIMENT = ("systems", "experiments", "landmark_stability.yaml")
@@ -35,18 +34,11 @@ def test_experiment_validates_and_builds(experiment):
 
 
 @pytest.fixture(scope="module")
-def short_trace(tmp_path_factory, experiment):
-    out = tmp_path_factory.mktemp("ctx") / "ls.h5"
-    # three runs with a nearer feeder (as test_synthant_system.py): run 1 explores, runs 2-3
-    # have a stored nest->feeder vector and landmark memories
-    code = main(["run", str(experiment), "-o", str(out), "--quiet",
-                 "--set", "episodes.count=3", "--set", "episodes.timeout=4000",
-                 "--set", "episodes.first_timeout=9000",
-                 "--set", "processes.arena.module.params.arena.feeder_distance=1.2",
-                 "--set", "processes.arena.module.params.manipulations.0.from_run=2",
-                 "--set", "seed=3"])
-    assert code == 0
-    return out
+def short_trace(short_ant_run):
+    # the short runs of the plain ant (conftest.py): run 1 explores, runs 2-3 have a stored
+    # nest->feeder vector and landmark memories
+    return short_ant_run("/".join(EXPERIMENT), "episodes.first_timeout=9000",
+                         "processes.arena.module.params.manipulations.0.from_run=2")
 
 
 def test_later_runs_are_guided(short_trace):

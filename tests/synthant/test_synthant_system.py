@@ -3,21 +3,12 @@
 import numpy as np
 import pytest
 
-from neurosim.cli import main
 from neurosim.trace import Trace
 
 
 @pytest.fixture(scope="module")
-def ant_trace(tmp_path_factory, request):
-    root = request.config.rootpath
-    out = tmp_path_factory.mktemp("ant") / "ant.h5"
-    # a nearer feeder keeps the random search of the first runs short; everything else as shipped
-    code = main(["run", str(root / "systems" / "synthant.yaml"), "-o", str(out), "--quiet",
-                 "--set", "episodes.count=3", "--set", "episodes.timeout=4000",
-                 "--set", "processes.arena.module.params.arena.feeder_distance=1.2",
-                 "--set", "seed=3"])
-    assert code == 0
-    return out
+def ant_trace(short_ant_run):
+    return short_ant_run("systems/synthant.yaml")
 
 
 def test_trace_has_the_normative_arena_paths(ant_trace):
