@@ -7,21 +7,22 @@ types (e.g. ``synthant = "synthant:register"``).
 
 from __future__ import annotations
 
-from importlib.metadata import entry_points
+from importlib.metadata import EntryPoint, entry_points
 
-from .errors import ConfigError
+from .errors import ConfigError, Location
+from .spec.schema import SystemSpec
 from .types.registry import did_you_mean
 
 GROUP = "neurosim.plugins"
 _loaded: set[str] = set()
 
 
-def available() -> dict:
+def available() -> dict[str, EntryPoint]:
     """Return the installed plugins, by name."""
     return {ep.name: ep for ep in entry_points(group=GROUP)}
 
 
-def load_plugin(name: str, where=None, key: str | None = None) -> None:
+def load_plugin(name: str, where: Location | None = None, key: str | None = None) -> None:
     """Import and register one plugin (once per process)."""
     if name in _loaded:
         return
@@ -34,7 +35,7 @@ def load_plugin(name: str, where=None, key: str | None = None) -> None:
     _loaded.add(name)
 
 
-def load_plugins(spec) -> None:
+def load_plugins(spec: SystemSpec) -> None:
     """Load every plugin a system lists under ``plugins:``."""
     for i, name in enumerate(spec.plugins):
         load_plugin(name, spec.where(("plugins", i)), f"plugins.{i}")

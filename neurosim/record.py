@@ -29,6 +29,9 @@ to the series first and to ``/time`` and then ``/ticks`` last, flushing each dat
 next; ``/ticks`` is the commit record: at any moment every series on disk holds at least
 ``len(/ticks)`` rows, and after a normal close exactly that many. Readers take ``len(/ticks)``
 (``len(/episodes)`` for per-episode series) as the number of complete rows.
+
+The file is longer than the usual 400 lines because the recorder's hot path, its block handoff,
+the writer thread and the commit order above are one protocol, to be read (and changed) together.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ from typing import Any
 
 import h5py
 import numpy as np
+from numpy.typing import DTypeLike
 
 from .errors import ConfigError, Location, SimulationError
 
@@ -68,6 +72,11 @@ MAX_PENDING = 4096
 
 RESERVED = frozenset({"ticks", "time", "episodes", "events"})
 
+#: a queued ``/episodes`` row (index, start_tick, end_tick, outcome) and its per-episode rows
+_EpisodeRow = tuple[tuple[int, int, int, bytes], dict[str, np.ndarray]]
+#: a queued ``/events`` row: (tick, episode, kind, JSON payload)
+_EventRow = tuple[int, int, bytes, bytes]
+
 
 @dataclass
 class Series:
@@ -89,7 +98,7 @@ class Series:
     path: str
     source: np.ndarray
     dtype: str = "float32"
-    attrs: dict = field(default_factory=dict)
+    attrs: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -109,9 +118,9 @@ class EpisodeSeries:
     """
 
     path: str
-    row_shape: tuple
+    row_shape: tuple[int, ...]
     dtype: str = "float64"
-    attrs: dict = field(default_factory=dict)
+    attrs: dict[str, Any] = field(default_factory=dict)
 
 
 def utf8_fixed(n_bytes: int) -> np.dtype:
@@ -197,7 +206,8 @@ class _Stream:
 
     __slots__ = ("path", "shape", "dtype", "attrs", "chunk_rows", "row_bytes", "ds", "length")
 
-    def __init__(self, path: str, shape: tuple, dtype: Any, attrs: Mapping | None = None):
+    def __init__(self, path: str, shape: tuple[int, ...], dtype: DTypeLike,
+                 attrs: Mapping[str, Any] | None = None) -> None:
         self.path = path
         self.shape = tuple(int(s) for s in shape)
         self.dtype = np.dtype(dtype)
@@ -243,11 +253,13 @@ class _Stream:
         self._extend(rows)
 
     def _extend(self, rows: np.ndarray) -> None:
+        ds = self.ds
+        assert ds is not None, "append() before create()"
         start = self.length
         stop = start + len(rows)
-        self.ds.resize(stop, axis=0)
-        self.ds[start:stop] = rows
-        self.ds.flush()
+        ds.resize(stop, axis=0)
+        ds[start:stop] = rows
+        ds.flush()
         self.length = stop
 
 
@@ -256,12 +268,12 @@ class _Block:
 
     __slots__ = ("ticks", "data", "n", "episodes", "events")
 
-    def __init__(self, rows: int, series: Sequence[_Stream]):
+    def __init__(self, rows: int, series: Sequence[_Stream]) -> None:
         self.ticks = np.zeros(rows, dtype=np.int64)
         self.data = [np.zeros((rows, *s.shape), dtype=s.dtype) for s in series]
         self.n = 0
-        self.episodes: list = []
-        self.events: list = []
+        self.episodes: list[_EpisodeRow] = []
+        self.events: list[_EventRow] = []
 
     @property
     def nbytes(self) -> int:
@@ -337,7 +349,7 @@ class Recorder:
         outcome_bytes: int = 32,
         kind_bytes: int = 64,
         payload_bytes: int = 2048,
-    ):
+    ) -> None:
         self.path = Path(path)
         self.attrs = dict(attrs)
         self.attrs.setdefault("dt", float(dt))
@@ -358,14 +370,14 @@ class Recorder:
         self._series = list(series)
         self._episode_series = list(episode_series)
         seen: set[str] = set()
-        for s in [*self._series, *self._episode_series]:
-            p = s.path.strip("/")
+        for spath in [s.path for s in self._series] + [s.path for s in self._episode_series]:
+            p = spath.strip("/")
             if not p or p.split("/")[0] in RESERVED:
-                raise ValueError(f"series path {s.path!r} is reserved or empty")
+                raise ValueError(f"series path {spath!r} is reserved or empty")
             if p in seen:
-                raise ValueError(f"series path {s.path!r} is recorded twice")
+                raise ValueError(f"series path {spath!r} is recorded twice")
             seen.add(p)
-        self._streams = []
+        self._streams: list[_Stream] = []
         for s in self._series:
             src = np.asarray(s.source)
             if src.size == 0:
@@ -400,10 +412,12 @@ class Recorder:
         self._error: BaseException | None = None
         self._block: _Block | None = None
         self._n = 0
-        self._pairs: list = []
-        self._tick_buf: np.ndarray | None = None
-        self._pending_episodes: list = []
-        self._pending_events: list = []
+        self._pairs: list[tuple[np.ndarray, np.ndarray]] = []
+        # the current block's tick column (an empty stand-in until open(): record() refuses
+        # to run before, and the hot path then needs no None check)
+        self._tick_buf = np.zeros(0, dtype=np.int64)
+        self._pending_episodes: list[_EpisodeRow] = []
+        self._pending_events: list[_EventRow] = []
         self._last_flush = 0.0
 
     # -- life cycle ---------------------------------------------------------------------------
@@ -443,13 +457,14 @@ class Recorder:
             time_ds = self._time.create(f)
             self._episodes.create(f)
             self._events.create(f)
-            for st in [*self._streams, *self._ep_streams.values()]:
+            series_ds = [st.create(f) for st in self._streams]
+            for st in self._ep_streams.values():
                 st.create(f)
             # /time as HDF5 dimension scale of axis 0, for generic viewers (h5web, xarray).
             time_ds.make_scale("time")
-            for st in self._streams:
-                st.ds.dims[0].attach_scale(time_ds)
-                st.ds.dims[0].label = "time"
+            for ds in series_ds:
+                ds.dims[0].attach_scale(time_ds)
+                ds.dims[0].label = "time"
             for gpath, gattrs in self.group_attrs.items():
                 grp = f.require_group(gpath)
                 for key, value in gattrs.items():
@@ -462,8 +477,8 @@ class Recorder:
         self._file = f
         self._blocks = [_Block(self.block_rows, self._streams)]
         if self.background:
-            self._free: queue.Queue = queue.Queue()
-            self._work: queue.Queue = queue.Queue()
+            self._free: queue.Queue[_Block] = queue.Queue()
+            self._work: queue.Queue[_Block | None] = queue.Queue()
             self._free.put(_Block(self.block_rows, self._streams))
             self._thread = threading.Thread(
                 target=self._writer, name=f"neurosim-recorder:{self.path.name}", daemon=True
@@ -580,7 +595,7 @@ class Recorder:
                 f"episode rows for unknown series {sorted(unknown)}; "
                 f"declared: {sorted(self._ep_streams)}"
             )
-        copies = {}
+        copies: dict[str, np.ndarray] = {}
         for p, st in self._ep_streams.items():
             if p in rows:
                 row = np.asarray(rows[p])
@@ -657,6 +672,7 @@ class Recorder:
         """Pass the current block (and pending tables) to the writer; continue in a free one."""
         self._last_flush = self._clock()
         block = self._block
+        assert block is not None, "the block exists from open() to close()"
         if self._n == 0 and not self._pending_events and not self._pending_episodes:
             return
         if self._error is not None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import datetime as _dt
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from . import __version__
 from .build import Built, build
@@ -21,7 +22,7 @@ def make_recorder(built: Built, path: str | Path) -> Recorder:
     """
     spec = built.spec
     rec = spec.record
-    series = []
+    series: list[Series] = []
     for gname, states in rec.groups.items():
         g = built.groups[gname]
         w, h = g.topology.width, g.topology.height
@@ -34,7 +35,8 @@ def make_recorder(built: Built, path: str | Path) -> Recorder:
             series.append(Series(f"connections/{cname}/{st}", c.states[st], attrs={
                 "synapse_type": c.spec.component("synapse").type, "source": c.source.name,
                 "target": c.target.name}))
-    episode_series, group_attrs = [], {}
+    episode_series: list[EpisodeSeries] = []
+    group_attrs: dict[str, dict[str, Any]] = {}
     wanted = rec.modules if rec.modules is not None else list(built.modules)
     for pname in wanted:
         bm = built.modules[pname]

@@ -24,6 +24,8 @@ from .errors import ConfigError, Location
 __all__ = ["Trace"]
 
 _HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+#: a dataset's shape as listed: (complete rows, *row shape)
+Shape = tuple[int, ...]
 # Attributes HDF5 itself manages (dimension scales); never shown as user metadata.
 _INTERNAL_ATTRS = frozenset(
     {"CLASS", "NAME", "DIMENSION_LIST", "REFERENCE_LIST", "DIMENSION_LABELS"}
@@ -83,7 +85,7 @@ class Trace:
     space plots.
     """
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         where = Location(str(self.path))
         if not self.path.exists():
@@ -157,14 +159,14 @@ class Trace:
         hi = len(t) if ticks.stop is None else int(np.searchsorted(t, ticks.stop, "left"))
         return slice(lo, max(lo, hi), ticks.step)
 
-    def _tree(self, top: str) -> dict[str, dict[str, tuple]]:
-        out: dict[str, dict[str, tuple]] = {}
+    def _tree(self, top: str) -> dict[str, dict[str, Shape]]:
+        out: dict[str, dict[str, Shape]] = {}
         if top not in self._f:
             return out
         for name, grp in self._f[top].items():
-            entries: dict[str, tuple] = {}
+            entries: dict[str, Shape] = {}
 
-            def visit(key: str, obj: Any, entries: dict = entries) -> None:
+            def visit(key: str, obj: Any, entries: dict[str, Shape] = entries) -> None:
                 if isinstance(obj, h5py.Dataset):
                     obj.refresh()
                     n = min(self._rows_of(obj), obj.shape[0])
@@ -215,12 +217,12 @@ class Trace:
     # -- data ---------------------------------------------------------------------------------
 
     @property
-    def groups(self) -> dict[str, dict[str, tuple]]:
+    def groups(self) -> dict[str, dict[str, Shape]]:
         """Recorded groups: ``{group: {state: (T, N)}}``."""
         return self._tree("groups")
 
     @property
-    def modules(self) -> dict[str, dict[str, tuple]]:
+    def modules(self) -> dict[str, dict[str, Shape]]:
         """Module datasets: ``{module: {key: shape}}`` (keys may contain ``/``)."""
         return self._tree("modules")
 
@@ -292,7 +294,7 @@ class Trace:
         """
         if "events" not in self._f:
             return []
-        out = []
+        out: list[dict[str, Any]] = []
         for r in self._ds("events")[:]:
             k = _text(r["kind"])
             if kind is not None and k != kind:
@@ -371,7 +373,7 @@ class Trace:
         return "\n".join(lines)
 
 
-def _shape(shape: tuple) -> str:
+def _shape(shape: Shape) -> str:
     return "(" + ", ".join(str(s) for s in shape) + ")"
 
 

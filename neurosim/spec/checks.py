@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 from ..errors import ConfigError
 from ..types.registry import did_you_mean
-from .schema import SystemSpec
+from .schema import GroupSpec, KeyPath, SystemSpec
 
 
-def _ref(spec: SystemSpec, name: str, path: tuple, known: dict, what: str, errors: list) -> bool:
+def _ref(spec: SystemSpec, name: str, path: KeyPath, known: Mapping[str, Any], what: str,
+         errors: list[ConfigError]) -> bool:
     if name in known:
         return True
     errors.append(ConfigError(
@@ -15,7 +19,7 @@ def _ref(spec: SystemSpec, name: str, path: tuple, known: dict, what: str, error
     return False
 
 
-def check_references(spec: SystemSpec, errors: list) -> None:
+def check_references(spec: SystemSpec, errors: list[ConfigError]) -> None:
     """Check group names, ports, stimuli, records and explicit weight shapes."""
     groups = spec.groups()
     for c in spec.connections:
@@ -68,6 +72,7 @@ def check_references(spec: SystemSpec, errors: list) -> None:
             if s.to_tick is not None and s.to_tick < s.from_tick:
                 errors.append(ConfigError("to_tick must be >= from_tick",
                                           *spec.at(("stimuli", i, "to_tick"))))
+    path: KeyPath
     for gname, states in spec.record.groups.items():
         path = ("record", "groups", gname)
         if _ref(spec, gname, path, groups, "group", errors):
@@ -100,7 +105,7 @@ def check_references(spec: SystemSpec, errors: list) -> None:
         _ref(spec, mname, ("record", "modules", j), modules, "process with a module", errors)
 
 
-def _size(g) -> int:
+def _size(g: GroupSpec) -> int:
     if g.topology is not None and g.topology.type == "sparse":
         return len(g.topology.points or [])
     w, h = g.width_height

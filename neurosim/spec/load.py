@@ -7,22 +7,27 @@ from __future__ import annotations
 
 import copy
 import json
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from ..errors import ConfigError, ConfigErrors, Location
 from ..types import registry as reg
+from ..types.base import Params
 from . import yamlio
-from .schema import Component, ConnectionSpec, SystemSpec, convert_errors
+from .schema import Component, ConnectionSpec, KeyPath, SystemSpec, convert_errors
+from .yamlio import Positions
+
+M = TypeVar("M", bound=BaseModel)
 
 #: list-valued top-level keys whose entries from includes are concatenated, not replaced
 CONCAT_KEYS = ("connections", "stimuli", "plugins")
 
 
-def _merge(base: Any, over: Any, at: tuple, base_pos: dict, over_pos: dict) -> Any:
+def _merge(base: Any, over: Any, at: KeyPath, base_pos: Positions, over_pos: Positions) -> Any:
     """Deep-merge ``over`` onto ``base``: mappings merge, lists of CONCAT_KEYS append."""
     if isinstance(base, dict) and isinstance(over, dict):
         out = dict(base)
@@ -32,7 +37,8 @@ def _merge(base: Any, over: Any, at: tuple, base_pos: dict, over_pos: dict) -> A
             else:
                 out[k] = v
                 _move_positions(over_pos, base_pos, at + (k,), at + (k,))
-        base_pos[at] = over_pos.get(at, base_pos.get(at))
+        if at in over_pos:  # the overriding mapping's position wins; else the base's stays
+            base_pos[at] = over_pos[at]
         return out
     if isinstance(base, list) and isinstance(over, list) and len(at) == 1 and at[0] in CONCAT_KEYS:
         n = len(base)
@@ -44,20 +50,22 @@ def _merge(base: Any, over: Any, at: tuple, base_pos: dict, over_pos: dict) -> A
     return over
 
 
-def _move_positions(src: dict, dst: dict, old: tuple, new: tuple) -> None:
+def _move_positions(src: Positions, dst: Positions, old: KeyPath, new: KeyPath) -> None:
     n = len(old)
     for p, v in src.items():
         if p[:n] == old:
             dst[new + p[n:]] = v
 
 
-def _drop_positions(pos: dict, at: tuple) -> None:
+def _drop_positions(pos: Positions, at: KeyPath) -> None:
     n = len(at)
     for p in [p for p in pos if p[:n] == at and len(p) > n]:
         del pos[p]
 
 
-def read_system(path: Path, seen: tuple = (), where: Location | None = None) -> tuple[dict, dict]:
+def read_system(
+    path: str | Path, seen: tuple[Path, ...] = (), where: Location | None = None
+) -> tuple[dict[str, Any], Positions]:
     """Read a system file and, recursively, its ``include:`` files (relative to the includer)."""
     path = Path(path)
     text = yamlio.read_text(path, where)
@@ -65,7 +73,9 @@ def read_system(path: Path, seen: tuple = (), where: Location | None = None) -> 
     return merge_includes(data, pos, str(path), path.parent, seen + (path.resolve(),))
 
 
-def merge_includes(data: Any, pos: dict, name: str, base: Path, seen: tuple = ()):
+def merge_includes(
+    data: Any, pos: Positions, name: str, base: Path, seen: tuple[Path, ...] = ()
+) -> tuple[dict[str, Any], Positions]:
     """Merge the ``include:`` files of parsed system data (paths relative to ``base``)."""
     if not isinstance(data, dict):
         raise ConfigError(f"expected a mapping of system keys, got {type(data).__name__}",
@@ -75,10 +85,10 @@ def merge_includes(data: Any, pos: dict, name: str, base: Path, seen: tuple = ()
         includes = [includes]
     if not isinstance(includes, list):
         raise ConfigError("include must be a list of file paths", pos[("include",)][1], "include")
-    merged: dict = {}
-    merged_pos: dict = {}
+    merged: dict[str, Any] = {}
+    merged_pos: Positions = {}
     for i, inc in enumerate(includes):
-        at = pos.get(("include", i), pos.get(("include",)))[1]
+        at = pos.get(("include", i), pos[("include",)])[1]
         if not isinstance(inc, str):
             raise ConfigError("an include entry must be a file path", at, f"include.{i}")
         target = (base / inc).resolve()
@@ -96,7 +106,7 @@ def merge_includes(data: Any, pos: dict, name: str, base: Path, seen: tuple = ()
     return merged, merged_pos
 
 
-def apply_override(data: dict, pos: dict, text: str) -> None:
+def apply_override(data: dict[str, Any], pos: Positions, text: str) -> None:
     """Apply one ``KEY=VALUE`` override (dotted path; list entries by index or by ``name``)."""
     where = Location(f"<command line> --set {text}")
     if "=" not in text:
@@ -106,16 +116,17 @@ def apply_override(data: dict, pos: dict, text: str) -> None:
     if not key.strip() or any(not p for p in parts):
         raise ConfigError(f"bad key '{key}' in override", where)
     node: Any = data
-    path: tuple = ()
-    for i, part in enumerate(parts):
+    path: KeyPath = ()
+    for i, name in enumerate(parts):
         last = i == len(parts) - 1
+        part: str | int = name
         if isinstance(node, list):
-            idx = _list_index(node, part)
+            idx = _list_index(node, name)
             if idx is None:
                 names = [str(x.get("name")) for x in node if isinstance(x, dict) and "name" in x]
                 raise ConfigError(
-                    f"no entry '{part}' in {'.'.join(map(str, path))}"
-                    f"{reg.did_you_mean(part, names)}",
+                    f"no entry '{name}' in {'.'.join(map(str, path))}"
+                    f"{reg.did_you_mean(name, names)}",
                     where, key)
             part = idx
         elif not isinstance(node, dict):
@@ -131,7 +142,7 @@ def apply_override(data: dict, pos: dict, text: str) -> None:
             node = node[part]
 
 
-def _list_index(items: list, part: str) -> int | None:
+def _list_index(items: list[Any], part: str) -> int | None:
     if part.lstrip("-").isdigit():
         i = int(part)
         return i if -len(items) <= i < len(items) else None
@@ -141,7 +152,7 @@ def _list_index(items: list, part: str) -> int | None:
     return None
 
 
-def load(path: str | Path, overrides: list[str] | tuple = (), seed: int | None = None,
+def load(path: str | Path, overrides: Sequence[str] = (), seed: int | None = None,
          ticks: int | None = None) -> SystemSpec:
     """Load, merge, override and validate a system file.
 
@@ -164,14 +175,13 @@ def load(path: str | Path, overrides: list[str] | tuple = (), seed: int | None =
     ConfigError
         For every problem, with ``FILE:LINE:COL``; several at once as :class:`ConfigErrors`.
     """
-    path = Path(path)
     data, pos = read_system(path)
-    overrides = list(overrides)
+    texts = list(overrides)
     if seed is not None:
-        overrides.append(f"seed={seed}")
+        texts.append(f"seed={seed}")
     if ticks is not None:
-        overrides.append(f"ticks={ticks}")
-    for text in overrides:
+        texts.append(f"ticks={ticks}")
+    for text in texts:
         apply_override(data, pos, text)
     return validate(data, pos, str(path))
 
@@ -183,7 +193,7 @@ def loads(text: str, name: str = "<string>", base: str | Path | None = None) -> 
     return validate(data, pos, name)
 
 
-def validate(data: dict, pos: dict, source: str) -> SystemSpec:
+def validate(data: dict[str, Any], pos: Positions, source: str) -> SystemSpec:
     """Run the three validation passes on merged plain data."""
     data = _expand_shorthands(copy.deepcopy(data))
     try:
@@ -205,7 +215,7 @@ def validate(data: dict, pos: dict, source: str) -> SystemSpec:
     return spec
 
 
-def _validate_strict(model, data):
+def _validate_strict(model: type[M], data: Any) -> M:
     """Validate YAML data strictly, as JSON.
 
     No silent coercion ("3" is not 3, true is not 1), but YAML sequences do fill tuple fields
@@ -228,14 +238,14 @@ DEFAULT_TYPES = {"neuron": "linear_threshold", "synapse": "fixed", "pattern": "a
                  "arborization": "rect", "delay": "uniform", "attenuation": "uniform"}
 
 
-def _expand_shorthands(data: dict) -> dict:
+def _expand_shorthands(data: dict[str, Any]) -> dict[str, Any]:
     """Expand component shorthands in place and return ``data``.
 
     ``neuron: sigmoid`` means ``neuron: {type: sigmoid}``; a mapping without ``type`` gets
     the default type (so ``--set connections.x.synapse.weight=0.5`` works on a default synapse).
     """
 
-    def fill(holder: dict, key: str) -> None:
+    def fill(holder: dict[str, Any], key: str) -> None:
         v = holder.get(key)
         if isinstance(v, str):
             holder[key] = {"type": v}
@@ -254,8 +264,8 @@ def _expand_shorthands(data: dict) -> dict:
     return data
 
 
-def resolve(registry: reg.Registry, raw: dict | str, path: tuple, spec: SystemSpec,
-            errors: list, params_key: str | None = None,
+def resolve(registry: reg.Registry[Any], raw: dict[str, Any] | str, path: KeyPath,
+            spec: SystemSpec, errors: list[ConfigError], params_key: str | None = None,
             model_attr: str = "Params") -> Component | None:
     """Validate one ``{type: NAME, ...params}`` mapping against its registered type."""
     raw = {"type": raw} if isinstance(raw, str) else dict(raw)
@@ -263,7 +273,7 @@ def resolve(registry: reg.Registry, raw: dict | str, path: tuple, spec: SystemSp
         errors.append(ConfigError(f"missing 'type' (one of: {', '.join(registry.names())})",
                                   *spec.at(path, key=True)))
         return None
-    name = raw.pop("type")
+    name: str = raw.pop("type")
     try:
         cls = registry.get(name, *spec.at(path + ("type",)))
     except ConfigError as exc:
@@ -272,7 +282,7 @@ def resolve(registry: reg.Registry, raw: dict | str, path: tuple, spec: SystemSp
     if params_key is not None:
         raw = raw.get(params_key) or {}
         path = path + (params_key,)
-    model = getattr(cls, model_attr, cls.Params)
+    model: type[Params] = getattr(cls, model_attr, cls.Params)
     try:
         params = _validate_strict(model, raw)
     except ValidationError as exc:
@@ -286,7 +296,7 @@ def resolve(registry: reg.Registry, raw: dict | str, path: tuple, spec: SystemSp
     return Component(name, cls, params, path)
 
 
-def _resolve_components(spec: SystemSpec, errors: list) -> None:
+def _resolve_components(spec: SystemSpec, errors: list[ConfigError]) -> None:
     seen: dict[str, str] = {}
     for pname, proc in spec.processes.items():
         if proc.module is not None:
@@ -321,7 +331,7 @@ def _name_connections(conns: list[ConnectionSpec]) -> None:
     """
     import json
 
-    unnamed = [c for c in conns if c.name is None]
+    unnamed = [c for c in conns if not c.name]
     unnamed.sort(key=lambda c: json.dumps(c.model_dump(exclude={"name"}), sort_keys=True,
                                           default=str))
     counts: dict[str, int] = {}

@@ -16,10 +16,15 @@ from typing import Annotated, Any, Literal, Union, get_args, get_origin
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 
 from ..errors import ConfigError, Location
+from ..types.base import Params
 from ..types.registry import did_you_mean
+from .yamlio import Positions
 
 PosInt = Annotated[int, Field(ge=1)]
 NonNegInt = Annotated[int, Field(ge=0)]
+
+#: a key path into the system data, e.g. ``("connections", 0, "synapse")``
+KeyPath = tuple[str | int, ...]
 
 
 class Strict(BaseModel):
@@ -33,9 +38,10 @@ class Component:
     """A typed component after pass 2: its registered class and validated parameters."""
 
     type: str
+    #: the registered class (a neuron, synapse, pattern, arborization, function or module type)
     cls: Any
-    params: Any
-    path: tuple
+    params: Params
+    path: KeyPath
 
 
 class TopologySpec(Strict):
@@ -56,7 +62,7 @@ class GroupSpec(Strict):
     reset: Literal["episode", "never"] = "never"
     doc: str = ""
 
-    _path: tuple = PrivateAttr(default=())
+    _path: KeyPath = PrivateAttr(default=())
     _neuron: Component | None = PrivateAttr(default=None)
 
     @property
@@ -100,7 +106,8 @@ WeightsValue = list[Any] | str | dict[str, Any] | float | int
 class ConnectionSpec(Strict):
     """A connection between two groups (IQR: pattern × arborization × functions × synapse)."""
 
-    name: str | None = None
+    #: empty in the file means unnamed: the loader names it ``source->target``
+    name: str = ""
     source: str
     target: str
     kind: Literal["excitatory", "inhibitory", "modulatory"] = "excitatory"
@@ -114,7 +121,7 @@ class ConnectionSpec(Strict):
     reset: Literal["episode", "never"] = "never"
     doc: str = ""
 
-    _path: tuple = PrivateAttr(default=())
+    _path: KeyPath = PrivateAttr(default=())
     _c: dict[str, Component] = PrivateAttr(default_factory=dict)
 
     def component(self, field: str) -> Component:
@@ -181,15 +188,15 @@ class SystemSpec(Strict):
     record: RecordSpec = RecordSpec()
     episodes: EpisodeSpec | None = None
 
-    _positions: dict = PrivateAttr(default_factory=dict)
+    _positions: Positions = PrivateAttr(default_factory=dict)
     _source: str = PrivateAttr(default="")
-    _data: dict = PrivateAttr(default_factory=dict)
+    _data: dict[str, Any] = PrivateAttr(default_factory=dict)
 
-    def where(self, path: tuple, key: bool = False) -> Location:
+    def where(self, path: KeyPath, key: bool = False) -> Location:
         """Return the source location of ``path`` (or of its nearest ancestor that has one)."""
         return locate(self._positions, path, key, self._source)
 
-    def at(self, path: tuple, key: bool = False) -> tuple[Location, str]:
+    def at(self, path: KeyPath, key: bool = False) -> tuple[Location, str]:
         """Return ``(where(path, key), dotted path)``: the location and key of a ConfigError."""
         return self.where(path, key), ".".join(map(str, path))
 
@@ -207,7 +214,7 @@ class SystemSpec(Strict):
         """All groups of all processes, by name."""
         return {g: gs for p in self.processes.values() for g, gs in p.groups.items()}
 
-    def data(self) -> dict:
+    def data(self) -> dict[str, Any]:
         """Return the resolved plain data this spec came from.
 
         Includes are merged and overrides applied.
@@ -215,7 +222,7 @@ class SystemSpec(Strict):
         return self._data
 
 
-def locate(positions: dict, path: tuple, key: bool, source: str) -> Location:
+def locate(positions: Positions, path: KeyPath, key: bool, source: str) -> Location:
     """Find the location of ``path`` in a position map, walking up to the nearest known parent."""
     p = tuple(path)
     while p:
@@ -237,14 +244,14 @@ def _unwrap(ann: Any) -> list[Any]:
     if origin is Annotated:
         return _unwrap(get_args(ann)[0])
     if origin is Union or str(origin) == "types.UnionType":
-        out = []
+        out: list[Any] = []
         for a in get_args(ann):
             out += _unwrap(a)
         return out
     return [ann]
 
 
-def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str]:
+def _allowed_keys(model: type[BaseModel], loc: KeyPath) -> list[str]:
     """Return the field names allowed at ``loc`` (relative to ``model``), for 'did you mean'."""
     candidates: list[Any] = [model]
     for part in loc:
@@ -272,10 +279,11 @@ def _describe(value: Any) -> str:
 
 
 def convert_errors(
-    exc: ValidationError, model: type[BaseModel], prefix: tuple, positions: dict, source: str
+    exc: ValidationError, model: type[BaseModel], prefix: KeyPath, positions: Positions,
+    source: str,
 ) -> list[ConfigError]:
     """Turn pydantic errors at ``prefix`` into ConfigErrors with locations and hints."""
-    out = []
+    out: list[ConfigError] = []
     for err in exc.errors():
         loc = tuple(x for x in err["loc"] if not (isinstance(x, str) and (
             x.startswith("function-") or x in ("list[any]", "str", "dict[str,any]", "int", "float",
@@ -313,7 +321,8 @@ def _best_per_key(errors: list[ConfigError], kinds: list[str]) -> list[ConfigErr
     """
     ranked = sorted(zip(errors, kinds, strict=True), key=lambda ek: ek[1].endswith("_type"))
     keys = [e.key or "" for e in errors]
-    seen, unique = set(), []
+    seen: set[str] = set()
+    unique: list[ConfigError] = []
     for e, kind in ranked:
         key = e.key or ""
         deeper = any(k != key and k.startswith(key + ".") for k in keys)

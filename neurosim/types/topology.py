@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import BuildError
 
@@ -100,7 +101,7 @@ class Topology:
         return cls(width, height, wrap_x, wrap_y)
 
     @classmethod
-    def sparse(cls, points) -> Topology:
+    def sparse(cls, points: ArrayLike) -> Topology:
         """Make a topology holding cells only at ``points`` (IQR ``TopologySparse``).
 
         Parameters
@@ -165,7 +166,7 @@ class Topology:
         """
         return self._coords
 
-    def index_of(self, x, y) -> np.ndarray:
+    def index_of(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
         """Return the int64 cell index at each (x, y), or -1 where there is no cell.
 
         Parameters
@@ -242,9 +243,11 @@ class Topology:
             other.wrap_x,
             other.wrap_y,
         )
-        if not same or (self.points is None) != (other.points is None):
+        if not same:
             return False
-        return self.points is None or np.array_equal(self.points, other.points)
+        if self.points is None or other.points is None:
+            return self.points is None and other.points is None
+        return np.array_equal(self.points, other.points)
 
     def __hash__(self) -> int:
         pts = None if self.points is None else self.points.tobytes()
@@ -259,7 +262,7 @@ class Topology:
         return f"Topology.sparse({self.points.tolist()!r})"
 
 
-def _as_points(points) -> np.ndarray:
+def _as_points(points: ArrayLike) -> np.ndarray:
     arr = np.asarray(points)
     if arr.size == 0:
         arr = arr.reshape(0, 2)
