@@ -13,6 +13,9 @@ groups (P = 1, the default) never consume random numbers.
 Parameter models keep IQR's defaults and enforce only the ranges IQR's equations need
 (probabilities and persistence in [0, 1], gains ≥ 0, finite numbers). IQR's GUI ranges
 (threshold ∈ [0, 1], vm_max ≤ 1, ...) were never enforced on load and are not enforced here.
+
+The five types share their helpers and parameter models, so they stay in one file of a little
+over 400 lines (most of it the per-type equations in the docstrings).
 """
 
 from __future__ import annotations
@@ -40,6 +43,10 @@ __all__ = [
 # --------------------------------------------------------------------------------------------
 # helpers used at make_step time only (never inside a step closure)
 # --------------------------------------------------------------------------------------------
+
+# Each make_step (and check) receives the parameters its own ``Params`` model validated, typed
+# as the base model by the NeuronType signature; its first line, ``assert isinstance(p, ...)``,
+# states that for the type checker (it runs once per group at build time, not per tick).
 
 
 def _bind(s: dict[str, np.ndarray], names: tuple[str, ...]) -> list[np.ndarray]:
@@ -85,7 +92,7 @@ def _make_mask(
     return mask
 
 
-def _make_integrate(p: BaseParams, e: np.ndarray, i: np.ndarray, v: np.ndarray) -> Step:
+def _make_integrate(p: _MembraneParams, e: np.ndarray, i: np.ndarray, v: np.ndarray) -> Step:
     """Return the membrane update shared by Linear threshold, I&F and Sigmoid (IQR §2.1 1–2).
 
     v ← persistence·v + exc_gain·E − inh_gain·I, then the optional clip. The gained inputs are
@@ -113,6 +120,7 @@ def _make_integrate(p: BaseParams, e: np.ndarray, i: np.ndarray, v: np.ndarray) 
 
 
 def _check_clip(p: BaseParams) -> str | None:
+    assert isinstance(p, _MembraneParams)  # called by the membrane types' check only
     if p.clip and p.vm_min > p.vm_max:
         return f"clip is on but vm_min ({p.vm_min}) > vm_max ({p.vm_max})"
     return None
@@ -186,6 +194,7 @@ class LinearThreshold(NeuronType):
 
         See :meth:`NeuronType.make_step`.
         """
+        assert isinstance(p, LinearThreshold.Params)
         e, i, v, a = _bind(s, ("exc_in", "inh_in", "vm", "act"))
         integrate = _make_integrate(p, e, i, v)
         mask = _make_mask(p.probability, rng, v.shape[0])
@@ -258,6 +267,7 @@ class IntegrateFire(NeuronType):
 
         See :meth:`NeuronType.make_step`.
         """
+        assert isinstance(p, IntegrateFire.Params)
         e, i, v, a = _bind(s, ("exc_in", "inh_in", "vm", "act"))
         integrate = _make_integrate(p, e, i, v)
         mask = _make_mask(p.probability, rng, v.shape[0])
@@ -315,6 +325,7 @@ class RandomSpike(NeuronType):
     @staticmethod
     def make_step(p: BaseParams, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
         """Return ``step()``, writing ``act`` in place (see :meth:`NeuronType.make_step`)."""
+        assert isinstance(p, RandomSpike.Params)
         (a,) = _bind(s, ("act",))
         amp = p.spike_amplitude
         mask = _make_mask(p.probability, rng, a.shape[0])
@@ -322,12 +333,12 @@ class RandomSpike(NeuronType):
 
         if mask is None:
 
-            def step() -> None:
+            def refill() -> None:
                 # Refilled every tick (not once at bind time) so a stimulus that clamped act
                 # on an earlier tick does not persist.
                 a.fill(amp)
 
-            return step
+            return refill
 
         def step() -> None:
             spike.fill(True)
@@ -372,6 +383,7 @@ class Sigmoid(NeuronType):
 
         See :meth:`NeuronType.make_step`.
         """
+        assert isinstance(p, Sigmoid.Params)
         e, i, v, a = _bind(s, ("exc_in", "inh_in", "vm", "act"))
         integrate = _make_integrate(p, e, i, v)
         mid, k = p.midpoint, 2.0 * p.slope
@@ -437,6 +449,7 @@ class PyramidalApicalShunt(NeuronType):
         SimulationError
             From ``step()``, when ``mod_in`` is exactly 1 in some cell.
         """
+        assert isinstance(p, PyramidalApicalShunt.Params)
         e, i, m, v, a, shunt, bp = _bind(
             s, ("exc_in", "inh_in", "mod_in", "vm", "act", "shunt", "backprop")
         )
