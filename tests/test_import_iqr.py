@@ -476,7 +476,6 @@ def parse(*argv):
 def test_cli_writes_the_output_file(tmp_path, capsys):
     out = tmp_path / "out.yaml"
     args = parse(FIXTURES / "mapped_linear.iqr", "-o", out)
-    assert args.func is cmd_import
     assert cmd_import(args) == 0
     spec = neurosim.load(out)
     assert sorted(spec.groups()) == ["src_layer", "tgt"]

@@ -1,0 +1,282 @@
+"""Patterns (IQR §4.2, §11.3): the ordered (source point, target point) pairs of a connection.
+
+IQR's ``mapped``, ``foreach`` and ``tuples``, plus ``one_to_one`` and ``all_to_all``; each
+registers itself under its YAML name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Annotated, Any, ClassVar, Literal
+
+import numpy as np
+from pydantic import Field
+
+from ...errors import BuildError
+from ..base import Params as BaseParams
+from ..registry import PATTERNS
+from ..topology import Topology
+from .cells import rect_cells
+from .subpopulations import (
+    MappedSubPopulation,
+    PointList,
+    SubPopulation,
+    drop_outside,
+    points_array,
+    resolve,
+    subpop_field,
+)
+
+__all__ = [
+    "Pattern",
+    "PatternAllToAll",
+    "PatternForeach",
+    "PatternMapped",
+    "PatternOneToOne",
+    "PatternPairs",
+    "PatternTuples",
+    "PointTuple",
+]
+
+
+@dataclass(frozen=True)
+class PatternPairs:
+    """The ordered (source point, target point) pairs a pattern produces.
+
+    Attributes
+    ----------
+    sx, sy, tx, ty : numpy.ndarray
+        float64 (P,) 1-based lattice coordinates; integral except for projection points.
+    """
+
+    sx: np.ndarray
+    sy: np.ndarray
+    tx: np.ndarray
+    ty: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.sx)
+
+
+def _pairs(sxy: np.ndarray, txy: np.ndarray) -> PatternPairs:
+    f = np.float64
+    return PatternPairs(
+        sxy[:, 0].astype(f), sxy[:, 1].astype(f), txy[:, 0].astype(f), txy[:, 1].astype(f)
+    )
+
+
+def _product(sxy: np.ndarray, txy: np.ndarray) -> PatternPairs:
+    """Cartesian product, source outermost (IQR ``expandXXX``)."""
+    ns, nt = len(sxy), len(txy)
+    return _pairs(np.repeat(sxy, nt, axis=0), np.tile(txy, (ns, 1)))
+
+
+class Pattern:
+    """Base class of patterns: ``pairs`` turns two topologies into ordered point pairs."""
+
+    type_name: ClassVar[str]
+    Params: ClassVar[type[BaseParams]] = BaseParams
+
+    @staticmethod
+    def pairs(p: Any, src: Topology, tgt: Topology) -> PatternPairs:
+        """Return the (source point, target point) pairs, in IQR's order.
+
+        ``p`` is the type's validated ``Params``.
+        """
+        raise NotImplementedError
+
+
+@PATTERNS.register("mapped")
+class PatternMapped(Pattern):
+    """IQR ``PatternMapped``: the smaller sub-population mapped onto the larger one.
+
+    Parameters
+    ----------
+    mode : {"center", "all"}, default "center"
+        IQR's ``type`` attribute.
+    source, target : MappedSubPopulation, default "all"
+        ``all`` or ``{region: [xstart, ystart, width, height]}``.
+
+    Notes
+    -----
+    Let the source box be W_s×H_s with offset (ox_s, oy_s) (0 for ``all``,
+    (xstart - 1, ystart - 1) for a region after IQR's shift/shrink), the target likewise.
+    If W_s·H_s > W_t·H_t the source is larger: with r_x = W_s/W_t, r_y = H_s/H_t, iterate over
+    the target cells (x_t, y_t); with x' = x_t - x_first + 1 (relative to the first cell of
+    the list) the source projection point is X = ((x' - ½)·r_x + ½) + ox_s, Y likewise.
+    Otherwise (target larger *or equal*) the roles swap: r = target/source and the iteration
+    runs over the source cells, projecting into the target box.
+
+    * ``center``: one pair (real projection point, integer cell) per cell of the smaller side.
+    * ``all``: for each cell of the smaller side, one pair per integer cell of the rectangle
+      of size rint(r_x)×rint(r_y) centred on the projection point (rectangle rule of
+      :func:`rect_cells`, x outermost; on a sparse group only its sites).
+
+    Examples: 2→4 gives projection points 1.5 and 3.5 (RF post cells rint → 2 and 4); 4→2
+    gives source points 1.5 and 3.5 around which the arborization is applied; equal sizes map
+    cell k to cell k.
+
+    On a sparse group ``all`` uses the extents as W and H and, as in IQR, x' is relative to the
+    first *site*; a pair whose rounded end point is not a site is dropped by :func:`expand`.
+    """
+
+    class Params(BaseParams):
+        """Parameters of ``mapped``."""
+
+        mode: Literal["center", "all"] = "center"
+        source: MappedSubPopulation = subpop_field()
+        target: MappedSubPopulation = subpop_field()
+
+    @staticmethod
+    def pairs(p: Params, src: Topology, tgt: Topology) -> PatternPairs:
+        """Return the mapped pairs (see the class notes)."""
+        s = resolve(p.source, src, "source")
+        t = resolve(p.target, tgt, "target")
+        if s.width * s.height > t.width * t.height:
+            rx, ry = s.width / t.width, s.height / t.height
+            x, y = _project(t.xy, rx, ry, s.xoff, s.yoff)
+            if p.mode == "center":
+                tx, ty = t.xy.T.astype(np.float64)
+                return PatternPairs(x, y, tx, ty)
+            pair, cx, cy = rect_cells(x, y, float(np.rint(rx)), float(np.rint(ry)))
+            pair, cx, cy = _keep_sites(src, pair, cx, cy)
+            return _pairs(np.column_stack([cx, cy]), t.xy[pair])
+        rx, ry = t.width / s.width, t.height / s.height
+        x, y = _project(s.xy, rx, ry, t.xoff, t.yoff)
+        if p.mode == "center":
+            sx, sy = s.xy.T.astype(np.float64)
+            return PatternPairs(sx, sy, x, y)
+        pair, cx, cy = rect_cells(x, y, float(np.rint(rx)), float(np.rint(ry)))
+        pair, cx, cy = _keep_sites(tgt, pair, cx, cy)
+        return _pairs(s.xy[pair], np.column_stack([cx, cy]))
+
+
+def _project(
+    xy: np.ndarray, rx: float, ry: float, xoff: int, yoff: int
+) -> tuple[np.ndarray, np.ndarray]:
+    # Same operation order as IQR, so the projection points are bit-identical.
+    xp = (xy[:, 0] - xy[0, 0] + 1).astype(np.float64)
+    yp = (xy[:, 1] - xy[0, 1] + 1).astype(np.float64)
+    return ((xp - 0.5) * rx) + 0.5 + xoff, ((yp - 0.5) * ry) + 0.5 + yoff
+
+
+def _keep_sites(
+    topo: Topology, pair: np.ndarray, x: np.ndarray, y: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if topo.points is None:
+        return pair, x, y
+    keep = topo.index_of(x, y) >= 0
+    return pair[keep], x[keep], y[keep]
+
+
+@PATTERNS.register("foreach")
+class PatternForeach(Pattern):
+    """IQR ``PatternForeach``: every source cell paired with every target cell.
+
+    Parameters
+    ----------
+    source, target : SubPopulation, default "all"
+        ``all``, ``{region: [...]}`` or ``{points: [[x, y], ...]}``.
+
+    Notes
+    -----
+    The Cartesian product of the two sub-populations, source outermost, giving integer pairs.
+    With ``rect`` 1×1 this is all-to-all; larger arborizations add synapses per pair.
+    """
+
+    class Params(BaseParams):
+        """Parameters of ``foreach``."""
+
+        source: SubPopulation = subpop_field()
+        target: SubPopulation = subpop_field()
+
+    @staticmethod
+    def pairs(p: Params, src: Topology, tgt: Topology) -> PatternPairs:
+        """Return the product of the two sub-populations."""
+        return _product(resolve(p.source, src, "source").xy, resolve(p.target, tgt, "target").xy)
+
+
+class PointTuple(BaseParams):
+    """One tuple of ``PatternTuples``: ``{source: [[x, y], ...], target: [[x, y], ...]}``."""
+
+    source: PointList
+    target: PointList
+
+
+@PATTERNS.register("tuples")
+class PatternTuples(Pattern):
+    """IQR ``PatternTuples``: explicit (source list × target list) tuples.
+
+    Parameters
+    ----------
+    tuples : list of PointTuple
+        ``[{source: [[x, y], ...], target: [[x, y], ...]}, ...]``, at least one.
+
+    Notes
+    -----
+    For each tuple, the product of its source list × target list, in list order (repeats
+    kept, as IQR does); the tuples are concatenated in order. Points beyond their group
+    (x > W or y > H, or not a site of a sparse group) are dropped with a warning, and tuples
+    left with an empty side are removed (IQR); if no tuple is left the connection is a
+    :class:`~neurosim.errors.BuildError`.
+    """
+
+    class Params(BaseParams):
+        """Parameters of ``tuples``."""
+
+        tuples: Annotated[list[PointTuple], Field(min_length=1)]
+
+    @staticmethod
+    def pairs(p: Params, src: Topology, tgt: Topology) -> PatternPairs:
+        """Return the concatenated products of the tuples."""
+        parts = []
+        for k, tup in enumerate(p.tuples):
+            sp = points_array(tup.source, f"tuple {k} source")
+            tp = points_array(tup.target, f"tuple {k} target")
+            sp = sp[drop_outside(sp, src, f"tuple {k} source") >= 0]
+            tp = tp[drop_outside(tp, tgt, f"tuple {k} target") >= 0]
+            if len(sp) and len(tp):
+                parts.append(_product(sp, tp))
+        if not parts:
+            raise BuildError("tuples: no tuple has points inside both groups")
+        return PatternPairs(
+            *(np.concatenate([getattr(q, a) for q in parts]) for a in ("sx", "sy", "tx", "ty"))
+        )
+
+
+@PATTERNS.register("one_to_one")
+class PatternOneToOne(Pattern):
+    """Cell i of the source paired with cell i of the target (not an IQR type).
+
+    No parameters. The groups must have the same number of cells; their shapes may differ
+    (cells are matched by index). With equal shapes it equals IQR's ``mapped`` ``center``.
+    """
+
+    class Params(BaseParams):
+        """``one_to_one`` takes no parameters."""
+
+    @staticmethod
+    def pairs(p: Params, src: Topology, tgt: Topology) -> PatternPairs:
+        """Return the index-matched pairs."""
+        if src.size != tgt.size:
+            raise BuildError(
+                f"one_to_one needs groups of equal size (source has {src.size} cells, "
+                f"target {tgt.size})"
+            )
+        return _pairs(src.coords(), tgt.coords())
+
+
+@PATTERNS.register("all_to_all")
+class PatternAllToAll(Pattern):
+    """Every source cell paired with every target cell: ``foreach`` with ``all`` × ``all``.
+
+    No parameters. Pairs are source-major (all targets of source cell 0 first).
+    """
+
+    class Params(BaseParams):
+        """``all_to_all`` takes no parameters."""
+
+    @staticmethod
+    def pairs(p: Params, src: Topology, tgt: Topology) -> PatternPairs:
+        """Return the product of all cells."""
+        return _product(src.coords(), tgt.coords())
