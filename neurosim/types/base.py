@@ -137,10 +137,28 @@ class SynapseType:
         s: dict[str, np.ndarray],
         out: np.ndarray,
     ) -> Step:
-        """Return a closure writing o_s into ``out`` (n_syn,).
+        """Bind the connection's arrays and return the closure writing o_s into ``out``.
 
-        It reads ``x`` (pre act per synapse), ``y`` (feedback per synapse) and the per-synapse
-        states ``s``; all arrays are bound once and refilled in place by the connection
-        operation before each call.
+        All arrays are bound once; the connection operation refills ``x`` and ``y`` in place
+        before each call.
+
+        Parameters
+        ----------
+        p : Params
+            The type's validated parameters.
+        x : numpy.ndarray
+            (n_syn,) pre-synaptic ``act`` per synapse.
+        y : dict of str to numpy.ndarray
+            Every feedback input of :attr:`feedback`, each (n_syn,): the bound post-synaptic
+            state read at the synapse's delay.
+        s : dict of str to numpy.ndarray
+            Every per-synapse state of :attr:`states`, each (n_syn,), updated in place.
+        out : numpy.ndarray
+            (n_syn,) output o_s, written in place.
+
+        Returns
+        -------
+        callable
+            ``step()``, run once per tick.
         """
         raise NotImplementedError
