@@ -475,7 +475,7 @@ class Contextual(Module):
 
         self._search_cmd_target = np.zeros(2)
         if self.search.active:
-            cmd = self.search.step(pos, heading, None if started_now else rs, odour, self.ctx.dt,
+            cmd = self.search.step(pos, None if started_now else rs, odour, self.ctx.dt,
                                    ids=None if started_now else ids)
             self._emit_anchors()
             if cmd.ended is not None:

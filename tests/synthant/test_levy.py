@@ -1,4 +1,4 @@
-"""The modified Lévy search core (synthant.levy): sampler, steering primitive, state machine."""
+"""The modified Lévy search core (synthant.levy): flight-length law and state machine."""
 
 import math
 import pickle
@@ -16,24 +16,32 @@ from synthant.levy import (
     levy_lengths,
     levy_median,
     levy_mle_mu,
-    motor_rates,
-    steer,
 )
+from synthant.sensors import wrap_angle
 
 DT = 1 / 30
 
 
 def unicycle(search, pos, heading, ticks, **step_kw):
-    """Drive a noiseless unicycle with the search's commands; returns poses and commands."""
+    """Drive a noiseless unicycle towards the search's targets; returns poses and commands.
+
+    The robot turns by the steering primitive of §1.2 (the steering circuit's job in the
+    system): e = wrap(bearing of T − heading), ω = ω_max sin e, v = v0 max(0.2, cos e),
+    standing still for a zero target.
+    """
     pos = np.array(pos, dtype=float)
     poses, cmds = [], []
     for _ in range(ticks):
-        cmd = search.step(pos, heading, dt=DT, **step_kw)
+        cmd = search.step(pos, dt=DT, **step_kw)
         cmds.append(cmd)
         if cmd.phase in ("done", "idle"):
             break
-        heading += cmd.omega * DT
-        pos = pos + cmd.v * DT * np.array([math.cos(heading), math.sin(heading)])
+        tx, ty = cmd.target
+        if tx != 0.0 or ty != 0.0:
+            e = wrap_angle(math.atan2(ty, tx) - heading)
+            heading += 2.0 * math.sin(e) * DT
+            v = 0.15 * max(0.2, math.cos(e))
+            pos = pos + v * DT * np.array([math.cos(heading), math.sin(heading)])
         poses.append((*pos, heading))
     return np.array(poses), cmds
 
@@ -42,7 +50,7 @@ def pinned(search, position, ticks, **kw):
     """Step with the robot held at ``position`` (teleported there every tick)."""
     cmds = []
     for _ in range(ticks):
-        cmds.append(search.step(position, 0.0, dt=DT, **kw))
+        cmds.append(search.step(position, dt=DT, **kw))
         if cmds[-1].phase == "done":
             break
     return cmds
@@ -52,7 +60,7 @@ def follow_anchor(search, ticks):
     """Step with the robot always at the current anchor: no transit, only windows."""
     for _ in range(ticks):
         a = search.anchor
-        cmd = search.step(a, 0.0, dt=DT)
+        cmd = search.step(a, dt=DT)
         if cmd.phase == "done":
             return cmd
     return None
@@ -121,40 +129,6 @@ def test_same_seed_same_lengths():
     a = levy_lengths(np.random.default_rng(7), 100)
     b = levy_lengths(np.random.default_rng(7), 100)
     np.testing.assert_array_equal(a, b)
-
-
-# --------------------------------------------------------------------------- steering
-
-
-@pytest.mark.parametrize(
-    ("target", "heading", "e"),
-    [
-        ((1.0, 0.0), 0.0, 0.0),  # straight ahead
-        ((0.0, 2.0), 0.0, math.pi / 2),  # to the left
-        ((0.0, -1.0), 0.0, -math.pi / 2),  # to the right
-        ((1.0, 1.0), math.radians(30), math.radians(15)),
-        ((-1.0, 0.0), math.radians(170), math.radians(10)),
-        # wrap: target at +10°, heading 350° → e = +20°, not −340°
-        ((math.cos(math.radians(10)), math.sin(math.radians(10))), math.radians(350),
-         math.radians(20)),
-        ((-1.0, -1e-12), 0.0, -math.pi),  # just behind on the right: e ≈ −π
-    ],
-)
-def test_steer_hand_computed(target, heading, e):
-    v, w = steer(target, heading, v0=0.15, omega_max=2.0)
-    assert w == pytest.approx(2.0 * math.sin(e), abs=1e-9)
-    assert v == pytest.approx(0.15 * max(0.2, math.cos(e)), abs=1e-12)
-
-
-def test_steer_values_and_motor_rates():
-    assert steer((1, 0), 0.0) == pytest.approx((0.15, 0.0))
-    assert steer((0, 1), 0.0) == pytest.approx((0.03, 2.0))  # 0.2·v0 floor, full left
-    v, w = steer((0.5, 0.5 * math.sqrt(3)), 0.0)  # 60° left
-    assert v == pytest.approx(0.075) and w == pytest.approx(math.sqrt(3))
-    assert steer((0, 0), 1.0) == (0.0, 0.0)
-    np.testing.assert_allclose(motor_rates(0.15, 2.0), [1, 0, 1, 0])
-    np.testing.assert_allclose(motor_rates(0.075, -1.0), [0.5, 0, 0, 0.5])
-    np.testing.assert_allclose(motor_rates(0.3, -5.0), [1, 0, 0, 1])  # clipped to [0, 1]
 
 
 # --------------------------------------------------------------------------- parameters and θ
@@ -265,22 +239,22 @@ def test_ends_only_when_con_exceeds_eps():
     s = LevySearch(LevyParams(), np.random.default_rng(0))
     assert s.start((1.0, 0.0), "low_confidence", 0.2)
     pos = (1.0, 0.0)
-    cmd = s.step(pos, 0.0, confidence=[1.0], dt=DT)
+    cmd = s.step(pos, confidence=[1.0], dt=DT)
     assert s.con == pytest.approx(0.6) and s.active and cmd.phase == "walk"  # = ε: continue
-    cmd = s.step(pos, 0.0, confidence=0.3, dt=DT)  # scalar accepted
+    cmd = s.step(pos, confidence=0.3, dt=DT)  # scalar accepted
     assert s.con == pytest.approx(0.5) and s.active
-    cmd = s.step(pos, 0.0, confidence=[1.0, 1.0], dt=DT)  # (0.2+1+0.3+1+1)/5 = 0.7
+    cmd = s.step(pos, confidence=[1.0, 1.0], dt=DT)  # (0.2+1+0.3+1+1)/5 = 0.7
     assert cmd.phase == "done" and cmd.ended == "confident" and not s.active
     assert cmd.con == pytest.approx(0.7) and s.last_ended == "confident"
-    assert s.step(pos, 0.0, dt=DT).phase == "idle"
+    assert s.step(pos, dt=DT).phase == "idle"
 
 
 def test_con_distinct_mode_counts_identities_once():
     s = LevySearch(LevyParams(con_mode="distinct"), np.random.default_rng(0))
     s.start((1.0, 0.0), "low_confidence", 0.2, landmark="M1")
-    s.step((1.0, 0.0), 0.0, confidence=[0.9, 0.9], ids=["L1", "L1"], dt=DT)
+    s.step((1.0, 0.0), confidence=[0.9, 0.9], ids=["L1", "L1"], dt=DT)
     assert s.con == pytest.approx(0.55)  # mean(0.2, 0.9), not mean(0.2, 0.9, 0.9)
-    s.step((1.0, 0.0), 0.0, confidence=[0.5], ids=["M1"], dt=DT)  # M1's newest r replaces 0.2
+    s.step((1.0, 0.0), confidence=[0.5], ids=["M1"], dt=DT)  # M1's newest r replaces 0.2
     assert s.con == pytest.approx(0.7)  # mean(0.5, 0.9) > ε
     assert not s.active and s.last_ended == "confident"
 
@@ -290,7 +264,7 @@ def test_no_con_updates_in_transit():
     s.start((1.0, 0.0), "low_confidence", 0.2, theta=1.0)
     pinned(s, (1.0, 0.0), int(1.2 / DT))  # first window over; the anchor moved to 0.7
     assert s.phase == "transit"
-    cmd = s.step((1.0, 0.0), 0.0, confidence=[1.0, 1.0, 1.0], dt=DT)
+    cmd = s.step((1.0, 0.0), confidence=[1.0, 1.0, 1.0], dt=DT)
     assert cmd.phase == "transit" and s.con == pytest.approx(0.2)
     # the transit target is the anchor, relative to the robot
     np.testing.assert_allclose(cmd.target, (-0.3, 0.0), atol=1e-12)
@@ -301,9 +275,9 @@ def test_odour_preempts_at_any_time():
         s = LevySearch(LevyParams(), np.random.default_rng(0))
         s.start((1.0, 0.0), "missing", 0.1, theta=1.0)
         pinned(s, (1.0, 0.0), ticks)
-        cmd = s.step((1.0, 0.0), 0.0, odour_detected=True, dt=DT)
+        cmd = s.step((1.0, 0.0), odour_detected=True, dt=DT)
         assert cmd.ended == "odour" and not s.active
-        np.testing.assert_array_equal(cmd.motor, 0.0)
+        np.testing.assert_array_equal(cmd.target, 0.0)
 
 
 def test_search_max_time_aborts():
@@ -317,7 +291,7 @@ def test_search_max_time_aborts():
 def test_start_above_eps_ends_at_once():
     s = LevySearch(LevyParams(), np.random.default_rng(0))
     assert s.start((0.5, 0.0), "missing", 0.9)
-    assert s.step((0.5, 0.0), 0.0, dt=DT).ended == "confident"
+    assert s.step((0.5, 0.0), dt=DT).ended == "confident"
 
 
 # --------------------------------------------------------------------------- F5 and nesting
@@ -327,7 +301,7 @@ def test_f5_one_low_confidence_search_per_run():
     s = LevySearch(LevyParams(), np.random.default_rng(0))
     assert s.start((1.0, 0.0), "low_confidence", 0.2)
     assert not s.start((1.0, 0.0), "missing", 0.1)  # no nested search
-    s.step((1.0, 0.0), 0.0, confidence=[1.0, 1.0], dt=DT)
+    s.step((1.0, 0.0), confidence=[1.0, 1.0], dt=DT)
     assert not s.active
     assert not s.start((1.0, 0.0), "low_confidence", 0.2)  # F5
     assert s.start((1.0, 0.0), "missing", 0.1)  # missing searches are not limited here
@@ -393,16 +367,16 @@ def test_walk_is_tethered_to_the_anchor():
 def test_tether_direction_within_45_deg():
     s = LevySearch(LevyParams(T_search_max=1e9), np.random.default_rng(3))
     s.start((0.0, 0.0), "missing", 0.1, theta=1e9)
-    s.step((0.0, 0.0), 0.0, dt=DT)  # the window starts at the anchor
+    s.step((0.0, 0.0), dt=DT)  # the window starts at the anchor
     for _ in range(200):
         s._flight = None
-        s.step((1.0, 1.0), 0.0, dt=DT)  # beyond R_t: bearing to i is −135°
+        s.step((1.0, 1.0), dt=DT)  # beyond R_t: bearing to i is −135°
         d = (s.flight["direction"] - math.radians(-135) + math.pi) % (2 * math.pi) - math.pi
         assert abs(d) <= math.radians(45) + 1e-12
     dirs = []
     for _ in range(2000):
         s._flight = None
-        s.step((0.1, 0.0), 0.0, dt=DT)  # inside R_t: uniform on [0, 2π)
+        s.step((0.1, 0.0), dt=DT)  # inside R_t: uniform on [0, 2π)
         dirs.append(s.flight["direction"])
     assert stats.kstest(np.array(dirs) / (2 * math.pi), "uniform").pvalue > 0.01
 
@@ -413,7 +387,7 @@ def test_flights_are_redrawn_at_their_length():
     lengths = set()
     pos = np.zeros(2)
     for _ in range(3000):
-        s.step(pos, 0.0, dt=DT)
+        s.step(pos, dt=DT)
         f = s.flight
         lengths.add(f["length"])
         # teleport along the flight: each flight ends when l from its start
@@ -427,11 +401,11 @@ def test_flights_are_redrawn_at_their_length():
 def test_avoid_truncates_the_flight():
     s = LevySearch(LevyParams(), np.random.default_rng(0))
     s.start((0.0, 0.0), "missing", 0.1)
-    s.step((0.0, 0.0), 0.0, dt=DT)
+    s.step((0.0, 0.0), dt=DT)
     first = s.flight
-    s.step((0.01, 0.0), 0.0, dt=DT, avoiding=True)
+    s.step((0.01, 0.0), dt=DT, avoiding=True)
     assert s.flight is None
-    s.step((0.02, 0.0), 0.0, dt=DT)
+    s.step((0.02, 0.0), dt=DT)
     assert s.flight is not None and s.flight["direction"] != first["direction"]
     assert s.flight["start"] == (0.02, 0.0)
 
@@ -444,24 +418,24 @@ def test_loop_mode_goes_out_half_and_returns_to_the_anchor():
     assert f["leg"] == "out" and f["start"] == (0.5, 0.5)
     assert math.dist(f["target"], (0.5, 0.5)) == pytest.approx(f["length"] / 2)
     # arriving at the out point turns the excursion back to the anchor
-    s.step(f["target"], 0.0, dt=DT)
+    s.step(f["target"], dt=DT)
     g = s.flight
     assert g["leg"] == "back" and g["target"] == (0.5, 0.5) and g["length"] == f["length"]
-    s.step((0.5, 0.5), 0.0, dt=DT)
+    s.step((0.5, 0.5), dt=DT)
     assert s.flight["leg"] == "out" and s.flight["length"] != f["length"]
     # driven for a while, the loops stay within l_max/2 (+ turning slack) of the anchor
     poses, _ = unicycle(s, (0.5, 0.5), 0.0, int(120 / DT))
     assert np.hypot(poses[:, 0] - 0.5, poses[:, 1] - 0.5).max() < 0.75 + 0.1
 
 
-def test_commands_match_the_steering_primitive():
+def test_command_carries_the_flight_target_and_anchor():
     s = LevySearch(LevyParams(), np.random.default_rng(0))
     s.start((0.0, 0.0), "missing", 0.1)
-    cmd = s.step((0.0, 0.0), 0.3, dt=DT)
-    v, w = steer(cmd.target, 0.3)
-    assert (cmd.v, cmd.omega) == (v, w)
-    np.testing.assert_allclose(cmd.motor, motor_rates(v, w))
-    assert cmd.anchor.tolist() == [0.0, 0.0]
+    cmd = s.step((0.02, -0.01), dt=DT)  # within arrive_tol: the window starts at once
+    assert cmd.phase == "walk" and cmd.ended is None
+    np.testing.assert_allclose(cmd.target, np.subtract(s.flight["target"], (0.02, -0.01)),
+                               atol=1e-15)
+    assert cmd.anchor.tolist() == [0.0, 0.0] and cmd.con == pytest.approx(0.1)
 
 
 # --------------------------------------------------------------------------- determinism
@@ -544,16 +518,3 @@ def test_anchor_rule_property(x, y, delta, r_nest):
             assert math.hypot(cur.x, cur.y) == pytest.approx(rp - step, abs=1e-9)
             # straight towards the nest: no sideways component
             assert prev.x * cur.y - prev.y * cur.x == pytest.approx(0.0, abs=1e-9)
-
-
-@settings(max_examples=100, deadline=None)
-@given(tx=st.floats(-5, 5), ty=st.floats(-5, 5), heading=st.floats(-10, 10))
-def test_steer_bounds_property(tx, ty, heading):
-    v, w = steer((tx, ty), heading)
-    if tx == 0.0 and ty == 0.0:
-        assert (v, w) == (0.0, 0.0)
-    else:
-        assert 0.2 * 0.15 - 1e-12 <= v <= 0.15 + 1e-12 and abs(w) <= 2.0 + 1e-12
-        m = motor_rates(v, w)
-        assert m.min() >= 0.0 and m.max() <= 1.0
-        assert 0.15 * (m[0] - m[1]) == pytest.approx(v) and 2.0 * (m[2] - m[3]) == pytest.approx(w)
