@@ -30,7 +30,7 @@ from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import BaseModel, Field, ValidationError, create_model
 
 from ..errors import BuildError
 from .base import Params as BaseParams
@@ -163,6 +163,42 @@ def gains(
 
 
 # ---------------------------------------------------------------------------------------------
+# parameter models shared by several types (IQR's ranges)
+
+
+def _one_value_models(
+    name: str,
+) -> tuple[type[BaseParams], type[BaseParams], type[BaseParams]]:
+    """Return ``(Params, DelayParams, AttenuationParams)`` of a type with one value ``name``.
+
+    The value defaults to 0; as either role a float in [0, 1000], as a delay an int in
+    [0, 1000] ticks, as an attenuation a float in [0, 1] (``uniform`` and ``random``).
+    """
+    either: dict[str, Any] = {name: (float, Field(0.0, ge=0.0, le=1000.0))}
+    delay: dict[str, Any] = {name: (int, Field(0, ge=0, le=1000))}
+    attenuation: dict[str, Any] = {name: (float, Field(0.0, ge=0.0, le=1.0))}
+    return (
+        create_model("Params", __base__=BaseParams, __doc__="Parameters of either role.",
+                     **either),
+        create_model("DelayParams", __base__=BaseParams, __doc__="Parameters as a delay.",
+                     **delay),
+        create_model("AttenuationParams", __base__=BaseParams,
+                     __doc__="Parameters as an attenuation.", **attenuation),
+    )
+
+
+class _MinMax(BaseParams):
+    """``min`` and ``max`` of either role: floats in [0, 1000]."""
+
+    min: float = Field(0.0, ge=0.0, le=1000.0)
+    max: float = Field(1.0, ge=0.0, le=1000.0)
+
+
+class _MinMaxDelay(BaseParams):
+    """``min`` and ``max`` as a delay: ints in [0, 1000] ticks."""
+
+    min: int = Field(0, ge=0, le=1000)
+    max: int = Field(1, ge=0, le=1000)
 
 
 @FUNCTIONS.register("uniform")
@@ -180,20 +216,7 @@ class FunUniform(Function):
     so with the default every gain is 1 and every delay 0.
     """
 
-    class Params(BaseParams):
-        """Parameters of ``uniform`` (either role)."""
-
-        value: float = Field(0.0, ge=0.0, le=1000.0)
-
-    class DelayParams(BaseParams):
-        """``uniform`` as a delay."""
-
-        value: int = Field(0, ge=0, le=1000)
-
-    class AttenuationParams(BaseParams):
-        """``uniform`` as an attenuation."""
-
-        value: float = Field(0.0, ge=0.0, le=1.0)
+    Params, DelayParams, AttenuationParams = _one_value_models("value")
 
     @staticmethod
     def evaluate(p: Any, dist: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -231,17 +254,11 @@ class FunLinear(Function):
     min = max, since the quotient is undefined whatever the numerator.
     """
 
-    class Params(BaseParams):
+    class Params(_MinMax):
         """Parameters of ``linear`` (either role)."""
 
-        min: float = Field(0.0, ge=0.0, le=1000.0)
-        max: float = Field(1.0, ge=0.0, le=1000.0)
-
-    class DelayParams(BaseParams):
+    class DelayParams(_MinMaxDelay):
         """``linear`` as a delay."""
-
-        min: int = Field(0, ge=0, le=1000)
-        max: int = Field(1, ge=0, le=1000)
 
     AttenuationParams = Params
 
@@ -295,11 +312,9 @@ class FunGaussian(Function):
         max: float = Field(1.0, ge=-1000.0, le=1000.0)
         sigma: float = Field(0.5, ge=0.0, le=10.0)
 
-    class DelayParams(BaseParams):
+    class DelayParams(_MinMaxDelay):
         """``gaussian`` as a delay."""
 
-        min: int = Field(0, ge=0, le=1000)
-        max: int = Field(1, ge=0, le=1000)
         sigma: float = Field(0.5, ge=0.0, le=10.0)
 
     AttenuationParams = Params
@@ -346,18 +361,14 @@ class FunBlock(Function):
     f(δ) = min if δ <= width // 2 (integer division), else max. A_max = max(min, max).
     """
 
-    class Params(BaseParams):
+    class Params(_MinMax):
         """Parameters of ``block`` (either role)."""
 
-        min: float = Field(0.0, ge=0.0, le=1000.0)
-        max: float = Field(1.0, ge=0.0, le=1000.0)
         width: int = Field(1, ge=0, le=1000)
 
-    class DelayParams(BaseParams):
+    class DelayParams(_MinMaxDelay):
         """``block`` as a delay."""
 
-        min: int = Field(0, ge=0, le=1000)
-        max: int = Field(1, ge=0, le=1000)
         width: int = Field(1, ge=0, le=1000)
 
     AttenuationParams = Params
@@ -395,20 +406,7 @@ class FunRandom(Function):
     likely. Delay (int) round(f); attenuation f. A_max = 1.
     """
 
-    class Params(BaseParams):
-        """Parameters of ``random`` (either role)."""
-
-        max: float = Field(0.0, ge=0.0, le=1000.0)
-
-    class DelayParams(BaseParams):
-        """``random`` as a delay."""
-
-        max: int = Field(0, ge=0, le=1000)
-
-    class AttenuationParams(BaseParams):
-        """``random`` as an attenuation."""
-
-        max: float = Field(0.0, ge=0.0, le=1.0)
+    Params, DelayParams, AttenuationParams = _one_value_models("max")
 
     @staticmethod
     def evaluate(p: Any, dist: np.ndarray, rng: np.random.Generator) -> np.ndarray:

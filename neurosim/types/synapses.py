@@ -71,6 +71,7 @@ class FixedWeight(SynapseType):
     @staticmethod
     def initial_weight(p: BaseParams) -> float:
         """Return ``p.weight``, the weight of every synapse without explicit ``weights:``."""
+        assert isinstance(p, FixedWeight.Params)
         return p.weight
 
     @staticmethod
@@ -81,25 +82,9 @@ class FixedWeight(SynapseType):
         s: dict[str, np.ndarray],
         out: np.ndarray,
     ) -> Step:
-        """Return a closure writing ``out = weight·x`` in place.
+        """Return ``step()``: ``out = weight·x`` (the slow reference path; see the notes).
 
-        Parameters
-        ----------
-        p : FixedWeight.Params
-            Validated parameters (unused: the weights live in ``s["weight"]``).
-        x : numpy.ndarray
-            (n_syn,) pre-synaptic activity, refilled before each call.
-        y : dict of str to numpy.ndarray
-            Feedback inputs (none for this type).
-        s : dict of str to numpy.ndarray
-            Per-synapse states; ``s["weight"]`` is (n_syn,).
-        out : numpy.ndarray
-            (n_syn,) output, written in place.
-
-        Returns
-        -------
-        callable
-            ``step()``.
+        See :meth:`SynapseType.make_step`.
         """
         w = _weight(s)
         _check_arrays(x=x, weight=w, out=out)
@@ -156,6 +141,7 @@ class Hebbian(SynapseType):
     @staticmethod
     def initial_weight(p: BaseParams) -> float:
         """Return ``p.w_init`` (IQR starts every Hebbian weight at 0)."""
+        assert isinstance(p, Hebbian.Params)
         return p.w_init
 
     @staticmethod
@@ -166,26 +152,11 @@ class Hebbian(SynapseType):
         s: dict[str, np.ndarray],
         out: np.ndarray,
     ) -> Step:
-        """Return a closure applying the learning rule to ``s["weight"]`` and writing ``out``.
+        """Return ``step()``: the learning rule on ``s["weight"]``, then ``out = weight·x``.
 
-        Parameters
-        ----------
-        p : Hebbian.Params
-            Validated parameters.
-        x : numpy.ndarray
-            (n_syn,) pre-synaptic activity, refilled before each call.
-        y : dict of str to numpy.ndarray
-            ``y["postact"]``: (n_syn,) post-synaptic feedback, refilled before each call.
-        s : dict of str to numpy.ndarray
-            ``s["weight"]``: (n_syn,) weights, updated in place.
-        out : numpy.ndarray
-            (n_syn,) output, written in place.
-
-        Returns
-        -------
-        callable
-            ``step()``.
+        See :meth:`SynapseType.make_step`.
         """
+        assert isinstance(p, Hebbian.Params)
         w = _weight(s)
         post = _feedback(y, "postact")
         n = _check_arrays(x=x, postact=post, weight=w, out=out)
@@ -241,25 +212,9 @@ class ApicalShunt(SynapseType):
         s: dict[str, np.ndarray],
         out: np.ndarray,
     ) -> Step:
-        """Return a closure writing ``out = x·shunt`` in place.
+        """Return ``step()``: ``out = x·apical_shunt``.
 
-        Parameters
-        ----------
-        p : ApicalShunt.Params
-            Validated (empty) parameters.
-        x : numpy.ndarray
-            (n_syn,) pre-synaptic activity, refilled before each call.
-        y : dict of str to numpy.ndarray
-            ``y["apical_shunt"]``: (n_syn,) post-synaptic shunt, refilled before each call.
-        s : dict of str to numpy.ndarray
-            Per-synapse states (none for this type).
-        out : numpy.ndarray
-            (n_syn,) output, written in place.
-
-        Returns
-        -------
-        callable
-            ``step()``.
+        See :meth:`SynapseType.make_step`.
         """
         shunt = _feedback(y, "apical_shunt")
         _check_arrays(x=x, apical_shunt=shunt, out=out)
