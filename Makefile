@@ -29,7 +29,7 @@ test-slow: $(BIN)/neurosim
 
 lint: $(BIN)/neurosim
 	$(BIN)/ruff check neurosim models tests tools
-	$(BIN)/mypy -p neurosim -p synthant
+	$(BIN)/mypy
 
 reproduce: $(BIN)/neurosim
 	$(BIN)/python tools/reproduce_paper.py --seeds $(SEEDS) --experiments $(EXPERIMENTS) \
