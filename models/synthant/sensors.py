@@ -2,7 +2,8 @@
 
 Everything here is a function of arrays and scalars: no pymunk, no module state, no hidden
 random numbers (noise is passed in as standard-normal draws). The arena module calls these every
-tick, and the tests check them against hand-computed answers.
+tick, and the tests check them against hand-computed answers. The population codes the sensors
+write (the compass code, the hue channels) are :mod:`synthant.popcode`'s.
 
 Conventions
 -----------
@@ -28,7 +29,7 @@ import math
 
 import numpy as np
 
-TWO_PI = 2.0 * np.pi
+from .popcode import TWO_PI, von_mises_code
 
 
 def wrap_angle(a):
@@ -377,48 +378,15 @@ def pixel_sectors(pixels: int, sectors: int) -> np.ndarray:
     return np.floor((np.arange(pixels) + 0.5) * (sectors / pixels)).astype(np.intp)
 
 
-def hue_tuning(hue, channels: int, kappa: float) -> np.ndarray:
-    """Von Mises hue tuning of ``channels`` cells, L1-normalised per hue.
-
-    ``c_k(h) = exp(kappa (cos(2 pi (h - k/K)) - 1)) / sum_j exp(kappa (cos(2 pi (h - j/K)) - 1))``
-    with ``h`` in turns and channel ``k`` centred at ``k/K`` turns: each hue contributes
-    exactly 1 in total. (The ``- 1`` keeps the exponent <= 0, so nothing overflows.)
-
-    Parameters
-    ----------
-    hue : array_like
-        ``(n,)`` hues as fractions of a turn.
-    channels : int
-        Number of channels ``K``.
-    kappa : float
-        Concentration. With 24 channels (15 deg), 100 gives 93.8 % + 2 x 3.1 % for a hue on
-        a channel centre and 2 x 49.9 % for a hue between two channels: >= 96.9 % of any
-        hue's mass lies in its best pair of adjacent channels, >= 99.9 % in the best three.
-
-    Returns
-    -------
-    numpy.ndarray
-        ``(n, K)`` tuning values, rows summing to 1.
-    """
-    h = np.asarray(hue, dtype=float).reshape(-1, 1)
-    c = h - np.arange(channels) / channels
-    c *= TWO_PI
-    np.cos(c, out=c)
-    c -= 1.0
-    c *= kappa
-    np.exp(c, out=c)
-    c /= c.sum(axis=1, keepdims=True)
-    return c
-
-
 def camera_colour(landmark: np.ndarray, hue: np.ndarray, sector: np.ndarray, sectors: int,
                   channels: int, kappa: float, out: np.ndarray | None = None) -> np.ndarray:
     """Retinotopic colour map: the hue tuning of the landmark pixels summed per sector.
 
     Cell ``(s, k)`` (flat index ``k * sectors + s``, i.e. row-major ``[channels, sectors]``
     with the sector along x) is ``sum over landmark pixels p in sector s of c_k(h_p)``
-    (:func:`hue_tuning`). Each landmark pixel contributes exactly 1, so a sector's column
-    sums to its number of landmark pixels and the whole map to the landmark pixel count.
+    (:func:`synthant.popcode.von_mises_code`). Each landmark pixel contributes exactly 1, so a
+    sector's column sums to its number of landmark pixels and the whole map to the landmark
+    pixel count.
     Only the landmark pixels are evaluated, with one ``bincount``.
 
     Parameters
@@ -448,7 +416,7 @@ def camera_colour(landmark: np.ndarray, hue: np.ndarray, sector: np.ndarray, sec
     if len(idx) == 0:
         out.fill(0.0)
         return out
-    c = hue_tuning(hue[idx], channels, kappa)
+    c = von_mises_code(hue[idx], channels, kappa)
     bins = sector[idx][:, None] + np.arange(0, n, sectors)
     out[:] = np.bincount(bins.ravel(), weights=c.ravel(), minlength=n)
     return out
@@ -485,30 +453,6 @@ def odour_sensor_positions(
     fx, fy = x + forward * c, y + forward * s
     # the left normal of heading (c, s) is (-s, c)
     return np.array([[fx - lateral * s, fy + lateral * c], [fx + lateral * s, fy - lateral * c]])
-
-
-def compass_preferred(n: int) -> np.ndarray:
-    """Preferred directions ``2 pi j / n`` of ``n`` compass cells."""
-    return TWO_PI * np.arange(n) / n
-
-
-def compass_code(theta_c: float, preferred: np.ndarray,
-                 out: np.ndarray | None = None) -> np.ndarray:
-    """Non-negative cosine population code ``(1 + cos(theta_c - phi_j)) / 2`` of a heading.
-
-    For ``n >= 3`` uniformly spaced cells the heading decodes exactly as
-    ``atan2(sum c_j sin phi_j, sum c_j cos phi_j)`` (:func:`decode_compass`).
-    """
-    v = np.subtract(theta_c, preferred, out=out)
-    np.cos(v, out=v)
-    v *= 0.5
-    v += 0.5
-    return v
-
-
-def decode_compass(code: np.ndarray, preferred: np.ndarray) -> float:
-    """Inverse of :func:`compass_code` (population vector), in (-pi, pi]."""
-    return float(np.arctan2(code @ np.sin(preferred), code @ np.cos(preferred)))
 
 
 def step_length(dx: float, dy: float, heading_mid: float) -> float:

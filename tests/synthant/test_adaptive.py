@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from synthant import sensors as S
 from synthant.arena import Arena, ArenaParams
+from synthant.popcode import von_mises_code
 
 import neurosim
 from neurosim.build import build
@@ -49,13 +50,13 @@ W3C = von_mises_by_hand(0.0) + 2 * von_mises_by_hand(1.0)
 
 
 def test_hue_tuning_hand_values_and_concentration():
-    c = S.hue_tuning([6 / 24, 6.5 / 24], K, KAPPA)
+    c = von_mises_code([6 / 24, 6.5 / 24], K, KAPPA)
     np.testing.assert_allclose(c.sum(axis=1), 1.0)
     assert c[0, 6] == pytest.approx(von_mises_by_hand(0.0)) == pytest.approx(0.9379, abs=1e-4)
     assert c[0, 5] == pytest.approx(c[0, 7]) == pytest.approx(von_mises_by_hand(1.0))
     assert c[1, 6] == pytest.approx(c[1, 7]) == pytest.approx(0.4994, abs=1e-4)  # split hue
     # every hue: >= 96.9 % in the best pair of adjacent channels, >= 99.9 % in the best three
-    c = S.hue_tuning(np.linspace(0, 1, 721), K, KAPPA)
+    c = von_mises_code(np.linspace(0, 1, 721), K, KAPPA)
     pair = c + np.roll(c, -1, axis=1)
     assert pair.max(axis=1).min() == pytest.approx(von_mises_by_hand(0) + von_mises_by_hand(1))
     assert pair.max(axis=1).min() == pytest.approx(0.9689, abs=1e-4)

@@ -9,6 +9,7 @@ import pymunk
 import pytest
 from synthant import sensors as S
 from synthant.arena import Arena, ArenaParams
+from synthant.popcode import decode_angle
 from synthant.replay import EXAMPLE_TRACK, load_track
 from synthant.world import CAT_LANDMARK, CAT_OBSTACLE, CAT_WALL
 
@@ -244,7 +245,7 @@ def test_compass_noise_statistics():
     for _ in range(4000):
         m.step({"motor": np.zeros(4)}, outs)
         err.append(S.wrap_angle(float(outs["odometry"][1]) - m.pose[2]))
-        assert S.wrap_angle(S.decode_compass(outs["compass"], m._preferred) -
+        assert S.wrap_angle(decode_angle(outs["compass"]) -
                             outs["odometry"][1]) == pytest.approx(0.0, abs=1e-9)
     err = np.rad2deg(err)
     assert abs(err.mean()) < 0.15

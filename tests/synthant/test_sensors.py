@@ -202,21 +202,6 @@ def test_odour_sensors_left_and_right():
                                    1.0, 1.0, 0.0, 0.03), (1.0, 1.3), 0.25))
 
 
-def test_compass_code_values():
-    pref = S.compass_preferred(8)
-    code = S.compass_code(0.0, pref)
-    assert code[0] == pytest.approx(1.0) and code[4] == pytest.approx(0.0)
-    assert code[2] == pytest.approx(0.5) and code[6] == pytest.approx(0.5)
-    assert (code >= 0).all() and (code <= 1).all()
-
-
-@given(st.floats(-10, 10), st.integers(3, 16))
-def test_compass_decodes_exactly(theta, n):
-    pref = S.compass_preferred(n)
-    assert S.wrap_angle(S.decode_compass(S.compass_code(theta, pref), pref) - theta) == \
-        pytest.approx(0.0, abs=1e-9)
-
-
 def test_step_length_is_displacement_on_heading():
     assert S.step_length(0.005, 0.0, 0.0) == pytest.approx(0.005)
     assert S.step_length(0.0, 0.005, 0.0) == pytest.approx(0.0)  # sliding sideways

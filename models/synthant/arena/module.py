@@ -20,6 +20,7 @@ from neurosim.types.registry import MODULES
 
 from .. import sensors as S
 from ..layouts import LandmarkState, apply_manipulations, build_layout
+from ..popcode import angle_code
 from ..replay import load_track
 from ..world import World
 from .geometry import ArenaFacts
@@ -99,7 +100,6 @@ class Arena(Module):
         self._n_obstacle_edges = len(oa)
         self._no_obstacles = np.zeros((0, len(rays)))
         self._far = np.full(n_rays, np.inf)
-        self._preferred = S.compass_preferred(n_c)
         self._max_range = math.inf if p.camera.max_range is None else p.camera.max_range
         self._hue_sd_turns = p.camera.hue_noise_deg / 360.0
         self._nest = (float(self.layout.nest[0]), float(self.layout.nest[1]))
@@ -339,7 +339,7 @@ class Arena(Module):
         S.proximity_values(near, r, prox_range, out=ports["proximity"])
 
         theta_c = th + compass_sd * n_compass
-        code = S.compass_code(theta_c, self._preferred, out=ports["compass"])
+        code = angle_code(theta_c, ports["compass"].size, out=ports["compass"])
         ds = S.step_length(x - x0, y - y0, 0.5 * (th0 + th)) * (1.0 + odo_sd * n_odo)
         odo = ports["odometry"]
         odo[0] = ds
