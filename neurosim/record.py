@@ -50,6 +50,7 @@ import numpy as np
 from numpy.typing import DTypeLike
 
 from .errors import ConfigError, Location, SimulationError
+from .jsonio import json_default
 
 __all__ = ["Series", "EpisodeSeries", "Recorder", "FORMAT", "FORMAT_VERSION"]
 
@@ -160,20 +161,9 @@ def _encode_fixed(text: str, size: int, what: str) -> bytes:
     return data
 
 
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (set, frozenset, tuple)):
-        return list(obj)
-    raise TypeError(f"cannot store {type(obj).__name__} in an event payload")
-
-
 def to_json(payload: Any) -> str:
     """Encode an event payload (numpy scalars and arrays allowed) as compact JSON."""
-    return json.dumps(payload, ensure_ascii=False, separators=(",", ":"), default=_json_default)
-
+    return json.dumps(payload, ensure_ascii=False, separators=(",", ":"), default=json_default)
 
 def attr_value(value: Any) -> Any:
     """Convert a Python value to something h5py stores as an attribute.
