@@ -5,11 +5,16 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
 from synthant.layouts import ArenaCLayout, build_layout, point_polygon_distance
+from synthant.paper import legs
 from synthant.paper import manipulation as m
+
+from neurosim.trace import Trace
 
 DT = 1.0 / 30.0
 
@@ -149,9 +154,17 @@ def test_arena_c_landmarks_leave_no_channel_at_the_blocks(seed):
 # --------------------------------------------------------------------------- pipeline
 
 
-def test_quick_pipeline(tmp_path):
-    rec = m.run_seed(1, tmp_path, quick=True)
+def test_quick_pipeline_on_a_copied_system_file(tmp_path):
+    # run_seed takes the system file as an argument: a copy of the shipped files, renamed
+    systems = tmp_path / "systems"
+    shutil.copytree(Path(legs.experiment("manipulation")).parents[1], systems,
+                    ignore=shutil.ignore_patterns("*.py", "__pycache__"))
+    system = systems / "experiments" / "manipulation.yaml"
+    system.write_text(system.read_text().replace("name: manipulation\n", "name: my_copy\n"))
+    rec = m.run_seed(1, tmp_path, quick=True, system=system)
     assert (tmp_path / "manipulation_s1.h5").exists()
+    with Trace(rec["trace"]) as tr:
+        assert tr.attrs["system_name"] == "my_copy"
     assert rec["runs"] == m.QUICK["runs"] and rec["remove_run"] == m.QUICK["remove_run"]
     assert len(rec["trt"]) == len(rec["t_roi"]) == len(rec["straightness"]) == rec["runs"]
     assert all(t is None or t >= 0 for t in rec["trt"])

@@ -8,23 +8,29 @@ extend a phase until a precondition holds (a).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from importlib.resources import files
 from pathlib import Path
 
 from neurosim.runner import run
+from neurosim.simulator import Simulator
 from neurosim.spec import load
-
-#: The repository's systems/ folder (the experiments' YAML files).
-SYSTEMS = Path(__file__).resolve().parents[3] / "systems"
 
 
 def experiment(name: str) -> Path:
-    """Return the path of ``systems/experiments/<name>.yaml``."""
-    return SYSTEMS / "experiments" / f"{name}.yaml"
+    """Return the shipped system file of experiment ``name``.
+
+    The repository's ``systems/`` folder is installed as the package data ``synthant.systems``
+    (``systems/experiments/<name>.yaml`` and the files it includes), so an installed package
+    runs the experiments without the repository tree. Pass ``system=`` to the experiments'
+    ``run_seed`` to run a file of your own instead.
+    """
+    # setuptools installs package data as plain files, so the resource is a real path
+    return Path(str(files("synthant.systems") / "experiments" / f"{name}.yaml"))
 
 
 def run_leg(system: str | Path, seed: int, out: str | Path | None,
             overrides: Sequence[str] = (), checkpoint: str | Path | None = None,
-            restore: str | Path | None = None):
+            restore: str | Path | None = None) -> Simulator:
     """Run one leg and return the finished :class:`neurosim.simulator.Simulator`.
 
     Parameters

@@ -11,11 +11,12 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 SEED_SHARE = 0.8
 
 
-def _num(x: float) -> float | None:
+def finite_or_none(x: float) -> float | None:
     """Return a JSON-safe float (NaN and inf become ``None``)."""
     x = float(x)
     return x if math.isfinite(x) else None
@@ -51,7 +52,8 @@ def criterion(values: Sequence[float], test: Callable[[float], bool], what: str,
     q1, q3 = (np.percentile(finite, [25, 75]) if finite.size else (math.nan, math.nan))
     frac = float(ok.mean()) if v.size else 0.0
     holds = frac >= share and (not median_test or (math.isfinite(med) and bool(test(med))))
-    return {"what": what, "value": _num(med), "iqr": [_num(q1), _num(q3)], "share": frac,
+    return {"what": what, "value": finite_or_none(med),
+            "iqr": [finite_or_none(q1), finite_or_none(q3)], "share": frac,
             "n_seeds": int(v.size), "holds": bool(holds)}
 
 
@@ -60,7 +62,7 @@ def report(what: str, value: Any, holds: bool | None, **extra: Any) -> dict[str,
     return {"what": what, "value": value, "holds": holds, **extra}
 
 
-def skewness(x) -> float:
+def skewness(x: ArrayLike) -> float:
     """Return the population skewness g1 = m3 / m2^(3/2) (spec §4.1); 0 for a constant sample."""
     x = np.asarray(x, dtype=float).ravel()
     if np.all(x == x[0]):  # exactly constant (rounding would leave m2 ~ 1e-34 otherwise)
