@@ -1,4 +1,4 @@
-"""Built-in neuron types pinned to hand-computed IQR answers (reference/iqr.md §2, §11.1).
+"""Built-in neuron types pinned to hand-computed IQR answers (docs/iqr.md §2, §11.1).
 
 Inputs are chosen as dyadic fractions wherever a comparison is exact (thresholds, resets), so
 the expected values are exact in binary floating point and the tests use ``==``.

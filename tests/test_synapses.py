@@ -1,4 +1,4 @@
-"""Built-in synapse types pinned to hand-computed IQR answers (reference/iqr.md §3, §11.2).
+"""Built-in synapse types pinned to hand-computed IQR answers (docs/iqr.md §3, §11.2).
 
 The connection operation's job (gather x and y in place, attenuate, delay, sum) is mimicked
 here by writing into the bound arrays before each call.
