@@ -10,9 +10,15 @@ import argparse
 import logging
 import sys
 import traceback
+from collections import Counter
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from .errors import ConfigError, NeurosimError, SimulationError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .spec.schema import SystemSpec
 
 log = logging.getLogger("neurosim")
 
@@ -116,13 +122,13 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
-def _load(args, **kw):
+def _load(args: argparse.Namespace, **kw: Any) -> SystemSpec:
     from .spec import load
 
     return load(args.file, args.overrides, **kw)
 
 
-def cmd_run(args) -> int:
+def cmd_run(args: argparse.Namespace) -> int:
     """Run a system, writing its trace (``neurosim run``)."""
     from .runner import run
 
@@ -140,20 +146,42 @@ def cmd_run(args) -> int:
         bar = tqdm(total=spec.run_ticks, unit="tick", desc=spec.name, disable=None,
                    dynamic_ncols=True)
     try:
-        sim = run(spec, out, progress=bar.update if bar is not None else None,
+        sim = run(spec, out, progress=None if bar is None else _advance(bar),
                   checkpoint=args.checkpoint, restore=args.restore)
     finally:
         if bar is not None:
             bar.close()
     if not args.quiet:
-        eps = len(sim.episodes)
-        goals = sum(1 for e in sim.episodes if e[3] == "goal")
         where = f" -> {out}" if out else ""
-        print(f"{spec.name}: {sim.tick} ticks, {eps} episode(s), {goals} goal(s){where}")
+        print(f"{spec.name}: {sim.tick} ticks, {episode_summary(e[3] for e in sim.episodes)}"
+              f"{where}")
     return 0
 
 
-def cmd_validate(args) -> int:
+def _advance(bar: Any) -> Callable[[int], None]:
+    """Return the progress callback that moves the tqdm ``bar`` on by a number of ticks."""
+
+    def advance(ticks: int) -> None:
+        bar.update(ticks)
+
+    return advance
+
+
+def episode_summary(outcomes: Iterable[str]) -> str:
+    """Count episodes by the outcome their modules reported: ``"12 episodes: 10 goal, 2 timeout"``.
+
+    The most frequent outcome comes first (ties by name); no episode gives ``"0 episodes"``.
+    """
+    counts = Counter(outcomes)
+    n = sum(counts.values())
+    text = f"{n} episode{'' if n == 1 else 's'}"
+    if counts:
+        text += ": " + ", ".join(f"{k} {outcome}" for outcome, k in
+                                 sorted(counts.items(), key=lambda item: (-item[1], item[0])))
+    return text
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
     """Check a system file and print a summary or the resolved YAML (``neurosim validate``)."""
     from .build import build
     from .spec import dump
@@ -169,7 +197,7 @@ def cmd_validate(args) -> int:
     return 0
 
 
-def cmd_schedule(args) -> int:
+def cmd_schedule(args: argparse.Namespace) -> int:
     """Print one cycle of the tick schedule (``neurosim schedule``)."""
     from .build import build
     from .simulator import Simulator
@@ -185,7 +213,7 @@ def cmd_schedule(args) -> int:
     return 0
 
 
-def cmd_inspect(args) -> int:
+def cmd_inspect(args: argparse.Namespace) -> int:
     """Print a summary of a trace file (``neurosim inspect``)."""
     from .trace import Trace
 
@@ -194,27 +222,27 @@ def cmd_inspect(args) -> int:
     return 0
 
 
-def cmd_plot(args) -> int:
+def cmd_plot(args: argparse.Namespace) -> int:
     """Plot a trace (``neurosim plot``)."""
     from . import plot
 
     return plot.cmd_plot(args)
 
 
-def cmd_sweep(args) -> int:
+def cmd_sweep(args: argparse.Namespace) -> int:
     """Run seeds x parameter values on dask.distributed (``neurosim sweep``)."""
     from . import sweep
 
     return sweep.cmd_sweep(args)
 
 
-def cmd_import_iqr(args) -> int:
+def cmd_import_iqr(args: argparse.Namespace) -> int:
     """Import an IQR system file (``neurosim import-iqr``)."""
     from . import iqr
 
     return iqr.cmd_import(args)
 
 
-COMMANDS = {"run": cmd_run, "validate": cmd_validate, "schedule": cmd_schedule,
-            "inspect": cmd_inspect,
-            "plot": cmd_plot, "sweep": cmd_sweep, "import-iqr": cmd_import_iqr}
+COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "run": cmd_run, "validate": cmd_validate, "schedule": cmd_schedule, "inspect": cmd_inspect,
+    "plot": cmd_plot, "sweep": cmd_sweep, "import-iqr": cmd_import_iqr}

@@ -19,6 +19,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .seeding import stream
+from .types import base
 from .types.base import Params
 
 #: An event as a module emits it: (tick, episode, kind, payload).
@@ -110,7 +111,7 @@ class Module:
     type_name: ClassVar[str]
     Params: ClassVar[type[Params]] = Params
 
-    def __init__(self, params: Params, ctx: ModuleContext) -> None:
+    def __init__(self, params: base.Params, ctx: ModuleContext) -> None:
         self.params = params
         self.ctx = ctx
         self.inputs: dict[str, Port] = {}

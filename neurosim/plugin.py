@@ -29,7 +29,10 @@ Neuron or synapse type
     ``@SYNAPSES.register(...)``. Patterns, arborizations and functions have their registries too.
 Plot kind
     A function ``f(trace, args) -> matplotlib.figure.Figure`` registered with
-    ``@PLOTS.register("kind")``; it reads the :class:`Trace` and the parsed options ``args``.
+    ``@plot_kind("kind", plot_option("--bins", "help", type=int, default=100), ...)``: it reads
+    the :class:`Trace` and the parsed options ``args`` (``args.bins``), and the options it
+    declares appear in ``neurosim plot --help`` while the plugin is installed. Make figures with
+    :func:`new_figure`; :func:`select_episodes` and :func:`episode_rows` read ``--episodes``.
 
 Errors: raise :class:`ConfigError` for bad user input (parameters, options) and
 :class:`SimulationError` for a failure during a run; both become one clear CLI message.
@@ -49,7 +52,15 @@ from pydantic import (
 
 from .errors import ConfigError, Location, SimulationError
 from .modules import Event, Module, ModuleContext, Port
-from .plot import PLOTS, episode_rows, new_figure, select_episodes
+from .plot import (
+    PLOTS,
+    PlotOption,
+    episode_rows,
+    new_figure,
+    plot_kind,
+    plot_option,
+    select_episodes,
+)
 from .trace import Trace
 from .types.base import NeuronType, Params, Real, Step, SynapseType, check_vectors
 from .types.registry import (
@@ -80,6 +91,7 @@ __all__ = [
     "NonNegativeFloat",
     "NonNegativeInt",
     "Params",
+    "PlotOption",
     "Port",
     "PositiveFloat",
     "PositiveInt",
@@ -94,5 +106,7 @@ __all__ = [
     "field_validator",
     "model_validator",
     "new_figure",
+    "plot_kind",
+    "plot_option",
     "select_episodes",
 ]

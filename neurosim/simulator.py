@@ -277,7 +277,7 @@ class Simulator:
                             for n, c in b.connections.items()},
             "modules": {n: {"state": bm.module.get_state(),
                             "outputs": {k: v.copy() for k, v in bm.outputs.items()},
-                            "rng": bm.ctx.rng.bit_generator.state,
+                            "rng": bm.ctx.rng.bit_generator.state, "seed": bm.ctx.seed,
                             "tick": bm.ctx.tick, "episode": bm.ctx.episode}
                         for n, bm in b.modules.items()},
             "detectors": [d.above for d in self.detectors],
@@ -311,6 +311,7 @@ class Simulator:
             for k, v in ms["outputs"].items():
                 np.copyto(bm.outputs[k], v)
             bm.ctx.rng.bit_generator.state = ms["rng"]
+            bm.ctx.seed = ms.get("seed", bm.ctx.seed)  # its named streams continue as well
             bm.ctx.tick, bm.ctx.episode = ms["tick"], ms["episode"]
         for d, above in zip(self.detectors, st.get("detectors", []), strict=False):
             d.above = above

@@ -115,9 +115,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field, NonNegativeFloat, NonNegativeInt, PositiveFloat, PositiveInt
 
-from neurosim.modules import Module, ModuleContext, Port
-from neurosim.types.base import Params
-from neurosim.types.registry import MODULES
+from neurosim.plugin import MODULES, Module, ModuleContext, Params, Port
 
 from .levy import LevyParams, LevySearch
 from .memory import AnswerGrid, ContextualMemory, MemoryParams, mixture_density
@@ -290,8 +288,8 @@ class Contextual(Module):
                                np.linspace(0.0, m.distance_max * m.diagonal, p.answer_distances))
         self.memory = ContextualMemory(m)
         self.search = LevySearch(p.search, ctx.rng)
-        # route noise has its own stream (spawned: the search's draws stay as they were)
-        self._noise_rng = ctx.rng.spawn(1)[0]
+        # route noise has its own stream (the search's draws stay as they were)
+        self._noise_rng = ctx.stream("noise")
         self._noise = np.zeros(_NOISE_BLOCK)
         self._noise_i = _NOISE_BLOCK
         self._heading_noise = 0.0

@@ -14,9 +14,7 @@ from typing import ClassVar
 import numpy as np
 from pydantic import Field
 
-from neurosim.types.base import NeuronType, Params, Step
-from neurosim.types.neurons import Real
-from neurosim.types.registry import NEURONS
+from neurosim.plugin import NEURONS, NeuronType, Params, Real, Step
 
 
 @NEURONS.register("synthant.accumulator")

@@ -16,8 +16,9 @@ for removed landmarks) and the geometry in the attributes of the ``/modules/<are
     positions, Gaussian-smoothed (``--sigma`` m, ``--bins`` along the longer side) and
     normalised to a probability density (1/m²), under the same arena overlay.
 
-Options: ``--episodes A:B|I,J`` (default: all), ``--module PROCESS`` (default: the first module
-whose attributes have ``nest``), and ``--sigma``, ``--bins``, ``--color`` as above.
+Each kind declares its options (``neurosim plot --help`` lists them): ``--episodes A:B|I,J``
+(default: all), ``--module PROCESS`` (default: the first module whose attributes have
+``nest``), and ``--sigma``, ``--bins``, ``--color`` as above.
 """
 
 from __future__ import annotations
@@ -30,15 +31,30 @@ from typing import Any
 
 import numpy as np
 
-from neurosim.errors import ConfigError
-from neurosim.plot import PLOTS, episode_rows, new_figure, select_episodes
-from neurosim.trace import Trace
+from neurosim.plugin import (
+    ConfigError,
+    Trace,
+    episode_rows,
+    new_figure,
+    plot_kind,
+    plot_option,
+    select_episodes,
+)
 
 __all__ = ["ArenaGeometry", "arena_module", "density_grid", "episode_paths"]
 
 DEFAULT_SIGMA = 0.05  # m
 DEFAULT_BINS = 100  # along the longer side
 MAX_LEGEND = 10  # episodes; more get a colour bar
+
+#: the options both kinds read
+_EPISODE_OPTIONS = (
+    plot_option("--episodes", "episode indices: a range A:B (B excluded; ends optional, "
+                              "negative counts from the last) or a list 0,3,7 (default: all)",
+                metavar="A:B|I,J,..."),
+    plot_option("--module", "the arena module (process name) whose data to plot (default: the "
+                            "first with a nest)", metavar="PROCESS"),
+)
 
 
 def _listish(value: Any) -> Any:
@@ -132,7 +148,8 @@ class ArenaGeometry:
             return colorsys.hsv_to_rgb((self.landmark_hue_deg[j] / 360.0) % 1.0, 0.85, 0.85)
         from matplotlib import colormaps
 
-        return tuple(colormaps["tab10"](j % 10)[:3])
+        r, g, b, _ = colormaps["tab10"](j % 10)
+        return r, g, b
 
 
 def arena_module(trace: Trace, name: str | None = None) -> str:
@@ -266,8 +283,8 @@ def _draw_arena(ax: Any, geom: ArenaGeometry, landmarks: np.ndarray | None,
     for xy, r, fc, name in ((geom.nest, geom.nest_radius, "#c49c94", "nest"),
                             (geom.feeder, geom.feeder_radius, "#98df8a", "feeder")):
         # under the paths, so a path's start at the nest stays visible
-        ax.add_patch(Circle(xy, r, fc="none" if on_image else fc, ec=ink if on_image else
-                            "0.35", lw=1.0, zorder=1.5))
+        ax.add_patch(Circle((float(xy[0]), float(xy[1])), r, fc="none" if on_image else fc,
+                            ec=ink if on_image else "0.35", lw=1.0, zorder=1.5))
         ax.annotate(name, (xy[0], xy[1] - r), xytext=(0, -2), textcoords="offset points",
                     ha="center", va="top", fontsize="small", color=ink, zorder=6)
     layout = geom.landmark_positions
@@ -321,9 +338,10 @@ def _describe(chosen: list[int]) -> str:
     return f"episodes {text}{', ...' if len(chosen) > 8 else ''}"
 
 
-def _load(trace: Trace, args: argparse.Namespace):
+def _load(trace: Trace, args: argparse.Namespace
+          ) -> tuple[ArenaGeometry, dict[int, np.ndarray], np.ndarray | None]:
     """Return the geometry, the chosen episodes' paths and the landmarks to draw."""
-    module = arena_module(trace, getattr(args, "module", None))
+    module = arena_module(trace, args.module)
     geom = ArenaGeometry.from_attrs(trace.dataset_attrs(f"modules/{module}"))
     if "pose" not in trace.modules[module]:
         raise ConfigError(f"module {module!r} recorded no 'pose'", key="--module")
@@ -331,14 +349,14 @@ def _load(trace: Trace, args: argparse.Namespace):
     paths = episode_paths(trace.ticks, trace.module(module, "pose"), episodes)
     if not paths:
         raise ConfigError("the trace has no recorded poses")
-    chosen = select_episodes(getattr(args, "episodes", None), list(paths))
+    chosen = select_episodes(args.episodes, list(paths))
     landmarks = _episode_landmarks(trace, module, episodes, chosen[-1])
     return geom, {i: paths[i] for i in chosen}, landmarks
 
 
 def _suptitle(fig: Any, trace: Trace, args: argparse.Namespace, what: str) -> None:
     name = trace.attrs.get("system_name", trace.path.stem)
-    fig.suptitle(getattr(args, "title", None) or f"{name}: {what}")
+    fig.suptitle(args.title or f"{name}: {what}")
 
 
 def _figsize(geom: ArenaGeometry, right: float, below: float = 0.0) -> tuple[float, float]:
@@ -362,7 +380,9 @@ def _removed_handle(landmarks: np.ndarray | None) -> list:
 # ------------------------------------------------------------------------------ kinds
 
 
-@PLOTS.register("trajectory")
+@plot_kind("trajectory", *_EPISODE_OPTIONS,
+           plot_option("--color", "colour paths by episode or by time in the episode "
+                                  "[episode]", choices=["episode", "time"], default="episode"))
 def trajectory(trace: Trace, args: argparse.Namespace) -> Any:
     """Arena, landmarks and the robot's path in each chosen episode.
 
@@ -388,7 +408,7 @@ def trajectory(trace: Trace, args: argparse.Namespace) -> Any:
 
     geom, paths, landmarks = _load(trace, args)
     chosen = list(paths)
-    by_time = getattr(args, "color", "episode") == "time"
+    by_time = args.color == "time"
     legend = not by_time and len(chosen) <= MAX_LEGEND
     fig = new_figure(_figsize(geom, right=2.6 if legend else 1.3, below=0.0 if legend else 0.4))
     ax = fig.add_subplot()
@@ -407,16 +427,17 @@ def trajectory(trace: Trace, args: argparse.Namespace) -> Any:
         norm = (BoundaryNorm(edges, cmap.N) if len(edges) <= 64
                 else Normalize(chosen[0], chosen[-1]))
     handles = []
+    color: Any  # a matplotlib colour: a name or an RGBA tuple
     for k, (i, p) in enumerate(paths.items()):
         xy = p[:, :2]
         if by_time:
             segs = np.stack([xy[:-1], xy[1:]], axis=1)
-            lc = LineCollection(segs, cmap=cmap, norm=norm, lw=1.2, zorder=2)
+            lc = LineCollection(list(segs), cmap=cmap, norm=norm, lw=1.2, zorder=2)
             lc.set_array(dt * np.arange(len(segs)))
             ax.add_collection(lc)
             color = "0.2"
         else:
-            color = cmap(k % 10) if legend else cmap(norm(i))
+            color = cmap(k % 10) if norm is None else cmap(norm(i))  # no norm: the legend
             ax.plot(xy[:, 0], xy[:, 1], color=color, lw=1.2, alpha=0.9, zorder=2)
         ax.plot(*xy[0], "o", ms=5, mfc="white", mec=color, mew=1.2, zorder=7)
         ax.plot(*xy[-1], "x", ms=6, color=color, mew=1.5, zorder=7)
@@ -444,7 +465,13 @@ def trajectory(trace: Trace, args: argparse.Namespace) -> Any:
     return fig
 
 
-@PLOTS.register("density")
+@plot_kind("density", *_EPISODE_OPTIONS,
+           plot_option("--sigma", f"Gaussian smoothing s.d. in metres [{DEFAULT_SIGMA}]",
+                       type=float, default=DEFAULT_SIGMA, metavar="M"),
+           plot_option("--bins", f"bins along the longer side of the arena [{DEFAULT_BINS}]",
+                       type=int, default=DEFAULT_BINS, metavar="N"),
+           plot_option("--vmin", "lower end of the colour scale", type=float),
+           plot_option("--vmax", "upper end of the colour scale", type=float))
 def density(trace: Trace, args: argparse.Namespace) -> Any:
     """Occupancy heat map: probability density of the robot's position over the episodes.
 
@@ -461,8 +488,7 @@ def density(trace: Trace, args: argparse.Namespace) -> Any:
     matplotlib.figure.Figure
         The density (1/m²) as an image with the arena drawn over it.
     """
-    sigma = DEFAULT_SIGMA if getattr(args, "sigma", None) is None else float(args.sigma)
-    bins = DEFAULT_BINS if getattr(args, "bins", None) is None else int(args.bins)
+    sigma, bins = float(args.sigma), int(args.bins)
     if sigma < 0:
         raise ConfigError(f"--sigma must be >= 0 (metres), not {sigma}", key="--sigma")
     if bins < 1:
@@ -477,7 +503,7 @@ def density(trace: Trace, args: argparse.Namespace) -> Any:
     ax = fig.add_subplot()
     im = ax.imshow(dens.T, origin="lower", extent=(xe[0], xe[-1], ye[0], ye[-1]),
                    cmap="magma", interpolation="nearest", zorder=1,
-                   vmin=getattr(args, "vmin", None), vmax=getattr(args, "vmax", None))
+                   vmin=args.vmin, vmax=args.vmax)
     _draw_arena(ax, geom, landmarks, on_image=True)
     fig.colorbar(im, ax=ax, label="probability density (1/m\u00b2)", shrink=0.8, pad=0.02)
     removed = _removed_handle(landmarks)

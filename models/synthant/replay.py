@@ -18,8 +18,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from neurosim.errors import ConfigError
+from neurosim.plugin import ConfigError
 
 #: an ant-like outbound path in arena A (made by ``tools/make_example_track.py``)
 EXAMPLE_TRACK = Path(__file__).resolve().parent / "data" / "example_track.csv"
@@ -47,7 +48,7 @@ class Track:
         """Time from the first to the last sample (s)."""
         return float(self.t[-1] - self.t[0])
 
-    def at(self, time) -> np.ndarray:
+    def at(self, time: ArrayLike) -> np.ndarray:
         """Interpolated ``(x, y, heading)`` at ``time`` (s, same clock as ``t``), held at the ends.
 
         Returns

@@ -25,7 +25,7 @@ import numpy as np
 import pymunk
 from pydantic import Field, NonNegativeFloat, PositiveFloat
 
-from neurosim.types.base import Params
+from neurosim.plugin import Params
 
 from .layouts.resolved import Layout
 
@@ -127,7 +127,8 @@ class World:
             add_static(pymunk.Circle(static, float(layout.radii[j]), (float(x), float(y))),
                        CAT_LANDMARK)
         for poly in layout.obstacles:
-            add_static(pymunk.Poly(static, [tuple(map(float, v)) for v in poly]), CAT_OBSTACLE)
+            add_static(pymunk.Poly(static, [(float(v[0]), float(v[1])) for v in poly]),
+                       CAT_OBSTACLE)
         for centre, radius in ((layout.nest, layout.nest_radius),
                                (layout.feeder, layout.feeder_radius)):
             zone = pymunk.Circle(static, float(radius), (float(centre[0]), float(centre[1])))

@@ -51,6 +51,10 @@ class Params(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+#: ``Params`` for signatures inside the type classes, where the name is the class attribute
+_Params = Params
+
+
 class NeuronType:
     """A neuron type: states over all cells of a group and one vectorised update.
 
@@ -79,7 +83,7 @@ class NeuronType:
             "exc_in", "inh_in", "mod_in"))
 
     @staticmethod
-    def make_step(p: Params, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
+    def make_step(p: _Params, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
         """Bind the group's state arrays and return the in-place update closure.
 
         Parameters
@@ -99,7 +103,7 @@ class NeuronType:
         raise NotImplementedError
 
     @classmethod
-    def check(cls, p: Params) -> str | None:
+    def check(cls, p: _Params) -> str | None:
         """Return a message if the parameters are inconsistent (beyond single-field ranges)."""
         return None
 
@@ -120,18 +124,18 @@ class SynapseType:
     linear: ClassVar[bool] = False
 
     @staticmethod
-    def initial_weight(p: Params) -> float:
+    def initial_weight(p: _Params) -> float:
         """Return the weight every synapse starts with when no explicit ``weights:`` are given."""
         return 0.0
 
     @classmethod
-    def check(cls, p: Params) -> str | None:
+    def check(cls, p: _Params) -> str | None:
         """Return a message if the parameters are inconsistent (beyond single-field ranges)."""
         return None
 
     @staticmethod
     def make_step(
-        p: Params,
+        p: _Params,
         x: np.ndarray,
         y: dict[str, np.ndarray],
         s: dict[str, np.ndarray],

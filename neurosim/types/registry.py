@@ -7,7 +7,7 @@ Built-in types register at import; third-party types come in through the entry-p
 from __future__ import annotations
 
 import difflib
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Generic, TypeVar
 
 from ..errors import ConfigError, Location
@@ -15,7 +15,7 @@ from ..errors import ConfigError, Location
 T = TypeVar("T")
 
 
-def did_you_mean(name: str, known) -> str:
+def did_you_mean(name: object, known: Iterable[object]) -> str:
     """Return ``" (did you mean 'x'?)"`` for the closest known name, or ``""``."""
     close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.6)
     return f" (did you mean '{close[0]}'?)" if close else ""
@@ -30,7 +30,7 @@ class Registry(Generic[T]):
         What the entries are, for messages (e.g. ``"neuron type"``).
     """
 
-    def __init__(self, kind: str):
+    def __init__(self, kind: str) -> None:
         self.kind = kind
         self._items: dict[str, T] = {}
 

@@ -53,7 +53,8 @@ class Driver:
 
     def __init__(self, seed=0, **params):
         params.setdefault("route_noise", {"sigma_deg": 0.0})  # exact targets unless asked
-        self.ctx = ModuleContext(name="contextual", dt=DT, rng=np.random.default_rng(seed))
+        self.ctx = ModuleContext(name="contextual", dt=DT, rng=np.random.default_rng(seed),
+                                 seed=seed)
         self.mod = Contextual(ContextualParams(**params), self.ctx)
         self.out = {k: np.zeros(p.size) for k, p in self.mod.outputs.items()}
         self.mod.init(self.out)

@@ -92,9 +92,10 @@ Parameters (YAML ``params:``; every key optional, defaults from spec §1.1, §5 
     replay_end: hold              # or "end": end the episode with "track_end"
 
 Random streams: per-tick noise comes from ``ctx.rng`` (drawn in blocks). Layout placements
-and each episode's displacements and start heading come from streams *derived* from the seed
-sequence of ``ctx.rng`` (keyed by purpose and episode index), so they depend only on the
-system seed and the episode index, not on how long earlier episodes ran.
+and each episode's displacements and start heading come from the named streams
+``ctx.stream("layout")``, ``ctx.stream("manipulation", k)`` and ``ctx.stream("heading", k)``,
+so they depend only on the system seed and the episode index, not on how long earlier
+episodes ran.
 """
 
 from .geometry import ArenaFacts

@@ -15,8 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from neurosim.modules import Module, ModuleContext, Port
-from neurosim.types.registry import MODULES
+from neurosim.plugin import MODULES, Module, ModuleContext, Port
 
 from .. import sensors as S
 from ..layouts import LandmarkState, apply_manipulations, build_layout
@@ -26,19 +25,7 @@ from ..world import World
 from .geometry import ArenaFacts
 from .params import ArenaParams
 
-#: constant mixed into the derived seed sequences so they cannot collide with the simulator's
-#: own spawned children (which use small integer spawn keys)
-_STREAM_TAG = 0x5A4E7
-_LAYOUT, _MANIPULATION, _HEADING = 0, 1, 2
 _NOISE_BLOCK = 256  # ticks of noise drawn per Generator call: one call costs as much as a tick
-
-
-def _base_seed_sequence(rng: np.random.Generator) -> np.random.SeedSequence:
-    ss = getattr(rng.bit_generator, "seed_seq", None)
-    if isinstance(ss, np.random.SeedSequence):
-        return ss
-    # a generator without a seed sequence (restored from raw state): one draw fixes the base
-    return np.random.SeedSequence(int(rng.integers(2**63)))
 
 
 @MODULES.register("synthant.arena")
@@ -54,14 +41,14 @@ class Arena(Module):
     """
 
     Params = ArenaParams
+    params: ArenaParams
 
     def __init__(self, params: ArenaParams, ctx: ModuleContext):
         super().__init__(params, ctx)
         p = params
-        self._seed_seq = _base_seed_sequence(ctx.rng)
         seed = getattr(p.arena, "seed", None)
         layout_rng = (np.random.default_rng(seed) if seed is not None
-                      else self._stream(_LAYOUT))
+                      else ctx.stream("layout"))
         self.layout = build_layout(p.arena, layout_rng)
         self.landmarks = LandmarkState.from_layout(self.layout)
         self.track = load_track(p.replay).resample(ctx.dt) if p.replay else None
@@ -127,13 +114,6 @@ class Arena(Module):
 
     # ------------------------------------------------------------------ streams and set-up
 
-    def _stream(self, *key: int) -> np.random.Generator:
-        """Return a generator derived from the system seed and ``key`` (purpose, episode...)."""
-        ss = self._seed_seq
-        child = np.random.SeedSequence(ss.entropy,
-                                       spawn_key=(*ss.spawn_key, _STREAM_TAG, *key))
-        return np.random.default_rng(child)
-
     def _noise_row(self) -> np.ndarray:
         if self._noise_i >= len(self._noise):
             self._noise = self.ctx.rng.standard_normal((_NOISE_BLOCK, self._noise_cols))
@@ -161,7 +141,7 @@ class Arena(Module):
             if st.heading_deg is not None:
                 th = math.radians(st.heading_deg)
             elif draw_heading:
-                th = float(self._stream(_HEADING, index).uniform(-math.pi, math.pi))
+                th = float(self.ctx.stream("heading", index).uniform(-math.pi, math.pi))
             else:
                 th = 0.0
         self.world.set_pose(x, y, th)
@@ -191,7 +171,7 @@ class Arena(Module):
     def on_episode_start(self, index: int) -> None:
         """Apply the episode's manipulations, rebuild the world, put the robot at the start."""
         events = apply_manipulations(self.params.manipulations, index, self.layout,
-                                     self.landmarks, self._stream(_MANIPULATION, index))
+                                     self.landmarks, self.ctx.stream("manipulation", index))
         for e in events:
             self.ctx.emit("manipulation", **e)
         self._start_world(index)
@@ -256,7 +236,7 @@ class Arena(Module):
         if self.track is None:
             self._move(inputs.get("motor"), noise)
         else:
-            self._follow()
+            self._follow(self.track)
         self._tick_in_episode += 1
         self._sense(*before, *self._last, noise)
         if self._ports["contact"][1] > 0.0 and not self._goal:
@@ -268,7 +248,7 @@ class Arena(Module):
 
     # ------------------------------------------------------------------ tick phases
 
-    def _move(self, motor, noise) -> None:
+    def _move(self, motor: np.ndarray | None, noise: np.ndarray) -> None:
         """Turn the motor rates into a noisy (v, omega) and run the physics for one tick."""
         p = self.params.motor
         if motor is None:
@@ -282,16 +262,16 @@ class Arena(Module):
         self.world.drive(v, w, self.ctx.dt)
         self._last = self.world.pose()
 
-    def _follow(self) -> None:
-        """Replay: put the robot at the track's pose for the end of this tick."""
+    def _follow(self, track: np.ndarray) -> None:
+        """Replay: put the robot at the ``track``'s pose for the end of this tick."""
         k = self._tick_in_episode + 1
-        last = len(self.track) - 1
+        last = len(track) - 1
         if k >= last:
             k = last
             if self.params.replay_end == "end" and not self._track_ended:
                 self._track_ended = True
                 self.ctx.end_episode("track_end")
-        x, y, th = (float(v) for v in self.track[k])
+        x, y, th = (float(v) for v in track[k])
         self.world.set_pose(x, y, th)
         self._last = (x, y, th)
 

@@ -12,7 +12,7 @@ from typing import Literal
 
 from pydantic import Field, NonNegativeFloat, PositiveFloat, model_validator
 
-from neurosim.types.base import Params
+from neurosim.plugin import Params
 
 from ..layouts import ArenaALayout, LayoutParams, Manipulation, inside, layout_names
 from ..world import PhysicsParams, RobotParams

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field, NonNegativeFloat, model_validator
 
-from neurosim.types.base import Params
+from neurosim.plugin import Params
 
 from .geometry import clearance_gap, distance
 from .placement import place
@@ -83,7 +83,11 @@ class Manipulation(Params):
             return episode == self.run - 1
         if self.episode is not None:
             return episode == self.episode
-        first = self.from_episode if self.from_episode is not None else self.from_run - 1
+        if self.from_episode is not None:
+            first = self.from_episode
+        else:
+            assert self.from_run is not None  # the validator requires one start
+            first = self.from_run - 1
         if episode < first:
             return False
         if self.until_episode is not None:

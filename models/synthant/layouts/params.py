@@ -13,7 +13,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import Discriminator, Field, NonNegativeFloat, PositiveFloat, Tag, model_validator
 
-from neurosim.types.base import Params
+from neurosim.plugin import Params
 
 from .geometry import inside, is_convex
 from .hues import check_hues

@@ -7,7 +7,7 @@ from typing import Literal
 
 from pydantic import ConfigDict, Field, NonNegativeFloat, PositiveFloat, PositiveInt
 
-from neurosim.types.base import Params
+from neurosim.plugin import Params
 
 
 class MemoryParams(Params):
