@@ -1,0 +1,227 @@
+"""The dask driver: independent jobs on a cluster, with progress, resume and per-job errors.
+
+``neurosim sweep`` and the paper reproduction (``tools/reproduce_paper.py``) both run their
+jobs through :func:`run_jobs`: a :class:`distributed.LocalCluster` of single-threaded worker
+processes (or an existing cluster by its scheduler address, or this process for debugging),
+a tqdm bar, jobs already done skipped, the longest known jobs first, and every failure reported
+as the failed job's :class:`Outcome` instead of stopping the others.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import ConfigError, NeurosimError
+
+__all__ = ["INSTALL_HINT", "Job", "Outcome", "default_workers", "error_message",
+           "require_distributed", "run_jobs"]
+
+INSTALL_HINT = "running jobs on a cluster needs dask.distributed: pip install 'neurosim[sweep]'"
+
+
+@dataclass(frozen=True)
+class Job:
+    """One unit of work: ``fn(*args)``, run in a worker.
+
+    Attributes
+    ----------
+    name : str
+        Unique among the jobs of one call (messages, the dask key).
+    fn : callable
+        A function the workers can unpickle (module level, or defined in the script run).
+    args : tuple
+        Its (picklable) arguments.
+    duration : float, optional
+        Expected seconds, e.g. measured on an earlier run: the longest are submitted first.
+    """
+
+    name: str
+    fn: Callable[..., Any]
+    args: tuple[Any, ...] = ()
+    duration: float | None = None
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What one job gave: its return value, or why it failed.
+
+    Attributes
+    ----------
+    job : Job
+        The job.
+    value : Any
+        ``fn(*args)``; None when it failed.
+    error : str or None
+        The exception message when the job raised or its worker died; None on success.
+    """
+
+    job: Job
+    value: Any = None
+    error: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        """Whether the job returned."""
+        return self.error is None
+
+
+def error_message(exc: BaseException) -> str:
+    """Return a neurosim error's own message, or ``Type: message`` for any other exception."""
+    return str(exc) if isinstance(exc, NeurosimError) else f"{type(exc).__name__}: {exc}"
+
+
+def default_workers() -> int:
+    """Return the number of cores this process may use (the default number of workers)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover (not Linux)
+        return os.cpu_count() or 1
+
+
+def require_distributed() -> None:
+    """Raise a ConfigError with the install hint when dask.distributed is missing."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise ConfigError(INSTALL_HINT) from None
+
+
+def _longest_first(jobs: list[Job]) -> list[Job]:
+    # Jobs of unknown duration go first, in the given order: any of them may be the longest.
+    return sorted(jobs, key=lambda j: -math.inf if j.duration is None else -j.duration)
+
+
+def run_jobs(
+    jobs: Sequence[Job],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    done: Callable[[Job], bool] | None = None,
+    on_result: Callable[[Outcome], None] | None = None,
+    progress: bool = False,
+    desc: str = "jobs",
+    unit: str = "job",
+) -> list[Outcome]:
+    """Run the jobs on a dask cluster; return their outcomes in the order they finished.
+
+    Parameters
+    ----------
+    jobs : sequence of Job
+        The jobs; their names must be unique.
+    workers : int, optional
+        Worker processes of a local cluster, one thread each (default:
+        :func:`default_workers`); 0 runs the jobs here, one after the other (debugging,
+        tests). Unused with ``scheduler``.
+    scheduler : str, optional
+        Address of an existing dask scheduler (``tcp://host:8786``).
+    done : callable, optional
+        ``done(job)``: True for a job finished on an earlier call, which is then not run and
+        has no outcome (resuming).
+    on_result : callable, optional
+        Called here with each outcome as it arrives (e.g. to save progress).
+    progress : bool
+        Show a tqdm bar over the jobs to run (on a terminal only).
+    desc, unit : str
+        The bar's label and unit.
+
+    Returns
+    -------
+    list of Outcome
+        One per job run. A job that raised, or whose worker died, has ``error`` set; the
+        others still run.
+
+    Raises
+    ------
+    ConfigError
+        When dask.distributed is missing, ``workers`` is negative or the scheduler cannot be
+        reached (before any job starts).
+    ValueError
+        When two jobs have the same name.
+    """
+    twice = [n for n, k in Counter(j.name for j in jobs).items() if k > 1]
+    if twice:
+        raise ValueError(f"job names must be unique: {', '.join(twice)}")
+    if workers is not None and workers < 0:
+        raise ConfigError(f"the number of workers must be >= 0, got {workers}")
+    todo = _longest_first([j for j in jobs if done is None or not done(j)])
+    outcomes: list[Outcome] = []
+    if not todo:
+        return outcomes
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(todo), unit=unit, desc=desc, dynamic_ncols=True,
+               disable=None if progress else True)
+    failed = 0
+
+    def finish(outcome: Outcome) -> None:
+        nonlocal failed
+        outcomes.append(outcome)
+        if on_result is not None:
+            on_result(outcome)
+        bar.update()
+        if not outcome.ok:
+            failed += 1
+            bar.set_postfix(failed=failed)
+
+    try:
+        if workers == 0 and scheduler is None:
+            for job in todo:
+                try:
+                    value = job.fn(*job.args)
+                except Exception as exc:  # reported, the others go on
+                    finish(Outcome(job, error=error_message(exc)))
+                else:
+                    finish(Outcome(job, value))
+        else:
+            _on_cluster(todo, workers or default_workers(), scheduler, finish)
+    finally:
+        bar.close()
+    return outcomes
+
+
+def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
+                finish: Callable[[Outcome], None]) -> None:
+    """Submit ``todo`` to a local cluster of ``workers`` (or ``scheduler``); finish each."""
+    require_distributed()
+    from distributed import Client, LocalCluster, as_completed
+
+    dask_log = logging.getLogger("distributed")  # the CLI logs INFO: keep dask's quiet
+    level = dask_log.level
+    dask_log.setLevel(logging.WARNING)
+    cluster = client = None
+    futures: dict[Any, Job] = {}
+    try:
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+        try:
+            client = Client(scheduler if scheduler is not None else cluster, timeout=15)
+        except OSError as exc:
+            raise ConfigError(f"cannot connect to the dask scheduler {scheduler}: {exc}") from None
+        for job in todo:
+            fut = client.submit(job.fn, *job.args, pure=False,
+                                key=f"{job.name}-{os.urandom(4).hex()}")
+            futures[fut] = job
+        for fut in as_completed(futures):
+            job = futures[fut]
+            try:
+                value = fut.result()
+            except Exception as exc:  # the job raised, or its worker died
+                finish(Outcome(job, error=error_message(exc)))
+            else:
+                finish(Outcome(job, value))
+    finally:
+        pending = [f for f in futures if not f.done()]
+        if client is not None:
+            if pending:  # interrupted: the unfinished jobs are not done (resumable)
+                client.cancel(pending)
+            client.close()
+        if cluster is not None:
+            cluster.close()
+        dask_log.setLevel(level)

@@ -1,0 +1,254 @@
+"""Running a sweep: one run per worker (:func:`run_one`) and the whole sweep (:func:`sweep`).
+
+:func:`sweep` validates every combination, decides which runs are finished already (resume),
+writes ``summary.json`` as runs complete and hands the rest to :func:`.driver.run_jobs`.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import time
+from collections import Counter
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError, Location
+from ..jsonio import PART, write_json
+from .driver import Job, Outcome, default_workers, error_message, require_distributed, run_jobs
+from .plan import grid_texts, parse_seeds, plan
+
+__all__ = ["SUMMARY", "run_one", "sweep"]
+
+SUMMARY = "summary.json"
+
+
+def _now() -> str:
+    # UTC, to the millisecond, as the summary's timestamps
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
+
+
+def _trace_info(path: Path) -> dict[str, Any]:
+    """Status, ticks and episode outcomes from a trace's root attributes and ``/episodes``."""
+    from ..trace import Trace
+
+    try:
+        with Trace(path) as tr:
+            attrs, episodes = tr.attrs, tr.episodes
+    except Exception:  # an unreadable file is simply not finished
+        return {}
+    outcomes = Counter(e["outcome"] for e in episodes)
+    return {"status": attrs.get("status"), "seed": attrs.get("seed"),
+            "system_yaml": attrs.get("system_yaml"), "ticks_run": attrs.get("ticks_run"),
+            "episodes": {"count": len(episodes), "outcomes": dict(sorted(outcomes.items()))}}
+
+
+
+
+def run_one(path: str, seed: int, overrides: list[str], out: str) -> dict[str, Any]:
+    """Run one sweep point (in a worker) and return its summary record.
+
+    Loads the system (which imports its plugins in the worker), runs it into ``out + ".part"``
+    and renames that to ``out`` when the run ends, complete or failed. Never raises for a
+    failing run: the error is in the record.
+
+    Parameters
+    ----------
+    path : str
+        The system file (as the worker sees it).
+    seed : int
+        The run's seed.
+    overrides : list of str
+        ``KEY=VALUE`` overrides.
+    out : str
+        The trace file.
+
+    Returns
+    -------
+    dict
+        ``status`` (complete | failed), ``error``, ``wall_time`` (s), ``ticks_run``,
+        ``episodes`` (``count`` and ``outcomes``), ``started``, ``finished``, ``trace``
+        (``None`` if the run failed before its trace was created).
+    """
+    from ..runner import run
+    from ..spec.load import load
+
+    final = Path(out)
+    part = final.with_name(final.name + PART)
+    started, t0 = _now(), time.perf_counter()
+    status, error = "complete", None
+    try:
+        part.unlink(missing_ok=True)
+        run(load(path, overrides, seed=seed), part)
+    except Exception as exc:
+        status, error = "failed", error_message(exc)
+    wall = time.perf_counter() - t0
+    info = _trace_info(part) if part.exists() else {}
+    if part.exists():
+        os.replace(part, final)
+    elif status == "failed":  # no trace: a stale one from an earlier sweep would mislead
+        final.unlink(missing_ok=True)
+    if status == "complete" and info.get("status") != "complete":
+        status, error = "failed", f"trace not complete (status {info.get('status')!r})"
+    return {"status": status, "error": error, "wall_time": round(wall, 4),
+            "ticks_run": info.get("ticks_run"),
+            "episodes": info.get("episodes", {"count": 0, "outcomes": {}}),
+            "started": started, "finished": _now(),
+            "trace": final.name if final.exists() else None}
+
+
+def _validate(path: str, runs: list[dict], seed: int) -> dict[int, Any]:
+    """Load and build every parameter combination once (with ``seed``); return the specs."""
+    from ..build import build
+    from ..spec.load import load
+
+    specs: dict[int, Any] = {}
+    for r in runs:
+        if r["combo"] not in specs:
+            spec = load(path, r["overrides"], seed=seed)
+            build(spec)  # build-time errors (shapes, ports) are config errors too
+            specs[r["combo"]] = spec
+    return specs
+
+
+def _finished(trace: Path, seed: int, expected_yaml: str) -> dict[str, Any] | None:
+    """Return the trace's info if it is a finished run of this system and seed, else ``None``."""
+    info = _trace_info(trace)
+    if (info.get("status") == "complete" and info.get("seed") == seed
+            and info.get("system_yaml") == expected_yaml):
+        return info
+    return None
+
+
+def sweep(path: str | Path, seeds: str | int | Iterable[int],
+          grid: Mapping[str, Any] | Sequence[str] | None, out_dir: str | Path,
+          workers: int | None = None, scheduler: str | None = None,
+          progress: bool = False) -> dict[str, Any]:
+    """Run every seed × parameter combination of a system on dask.distributed.
+
+    Parameters
+    ----------
+    path : str or Path
+        The system YAML file.
+    seeds : str, int or iterable of int
+        ``"A:B"`` (A ≤ seed < B), ``"7"``, ``"1,4,10:12"``, an int or a list of ints.
+    grid : mapping or sequence of str, optional
+        ``{KEY: [value, ...]}``: values are YAML texts if strings, else plain data (a list value
+        is written ``[[1, 2], [3]]``); a single non-list value is a fixed override. A sequence
+        of ``"KEY=V1,V2"`` texts (the CLI's ``--set``) is accepted too.
+    out_dir : str or Path
+        The output directory (created); traces and ``summary.json`` go there.
+    workers : int, optional
+        Worker processes of the local cluster (one thread each); default: the number of cores.
+    scheduler : str, optional
+        Address of an existing dask scheduler (``tcp://host:8786``); then ``workers`` is unused.
+    progress : bool
+        Show a tqdm bar over the runs (on a terminal only).
+
+    Returns
+    -------
+    dict
+        The summary, as written to ``out_dir/summary.json``; ``submitted`` is the number of runs
+        computed by this call (the others were finished already).
+
+    Raises
+    ------
+    ConfigError
+        For bad seeds, grid, output directory or system (before any run starts).
+    """
+    require_distributed()
+    from .. import __version__
+    from ..spec import yamlio
+    from ..spec.load import dump
+
+    seed_list = parse_seeds(seeds)
+    texts = grid_texts(grid)
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers must be at least 1, got {workers}")
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"output is not a directory: {out}")
+    runs = plan(seed_list, texts)
+    specs = _validate(str(path), runs, seed_list[0])
+    spec0 = specs[0]
+
+    def expected_yaml(r: dict) -> str:  # the system_yaml attr a direct run writes
+        spec = specs[r["combo"]].model_copy(update={"seed": r["seed"]})
+        return dump(spec)
+
+    parsed = {(k, v): yamlio.parse_scalar(v, Location(f"<command line> --set {k}={v}"))
+              for k, vs in texts.items() for v in vs}
+    out.mkdir(parents=True, exist_ok=True)
+    previous: dict[str, dict] = {}
+    try:
+        old = json.loads((out / SUMMARY).read_text())
+        previous = {r["name"]: r for r in old.get("runs", []) if isinstance(r, dict)}
+    except (OSError, ValueError, AttributeError, TypeError):
+        pass
+
+    records: list[dict[str, Any]] = []
+    todo: list[int] = []  # the runs not finished already
+    for i, r in enumerate(runs):
+        rec = {"name": r["name"], "seed": r["seed"],
+               "overrides": {k: parsed[k, v] for k, v in r["values"].items()},
+               "trace": r["name"] + ".h5", "status": "pending", "error": None,
+               "wall_time": None, "ticks_run": None, "episodes": None,
+               "started": None, "finished": None, "reused": False}
+        info = None
+        if (out / rec["trace"]).is_file():
+            info = _finished(out / rec["trace"], r["seed"], expected_yaml(r))
+        if info is not None:
+            prev = previous.get(r["name"], {})
+            rec.update(status="complete", ticks_run=info["ticks_run"],
+                       episodes=info["episodes"], wall_time=prev.get("wall_time"),
+                       started=prev.get("started"), finished=prev.get("finished"), reused=True)
+        else:
+            todo.append(i)
+        records.append(rec)
+
+    started, t0 = _now(), time.perf_counter()
+    summary: dict[str, Any] = {
+        "neurosim_version": __version__,
+        "system": {"file": str(Path(path).resolve()), "name": spec0.name},
+        "seeds": seed_list,
+        "grid": {k: [parsed[k, v] for v in vs] for k, vs in texts.items()},
+        "swept": [k for k, vs in texts.items() if len(vs) > 1],
+        "scheduler": scheduler,
+        "workers": None if scheduler else (workers or default_workers()),
+        "runs_total": len(runs), "submitted": len(todo), "reused": len(runs) - len(todo),
+        "complete": 0, "failed": 0, "pending": 0,
+        "started": started, "finished": None, "wall_time": None,
+        "runs": records,
+    }
+
+    def save(final: bool = False) -> None:
+        counts = Counter(r["status"] for r in records)
+        summary.update(complete=counts["complete"], failed=counts["failed"],
+                       pending=counts["pending"])
+        if final:
+            summary.update(finished=_now(), wall_time=round(time.perf_counter() - t0, 3))
+        write_json(out / SUMMARY, summary, indent=2)
+
+    save()
+    by_name = {r["name"]: i for i, r in enumerate(runs)}
+    resolved = str(Path(path).resolve())
+    jobs = [Job(r["name"], run_one, (resolved, r["seed"], r["overrides"],
+                                     str((out / records[i]["trace"]).resolve())))
+            for i, r in enumerate(runs)]
+
+    def record(outcome: Outcome) -> None:
+        rec = records[by_name[outcome.job.name]]
+        if outcome.ok:
+            rec.update(outcome.value)
+        else:  # run_one reports a failing run itself: here its worker died (killed, memory)
+            rec.update(status="failed", error=f"worker: {outcome.error}", finished=_now(),
+                       trace=None)
+        save()
+
+    run_jobs(jobs, workers=summary["workers"], scheduler=scheduler,
+             done=lambda job: records[by_name[job.name]]["reused"], on_result=record,
+             progress=progress, desc=spec0.name, unit="run")
+    save(final=True)
+    return summary
