@@ -1,8 +1,8 @@
 """Reproduce the paper's three experiments over many seeds (``make reproduce``).
 
 Runs experiment (a) landmark stability, (b) confidence recovery and (c) manipulation for every
-seed on a dask LocalCluster (one single-threaded worker process per core by default), then
-writes into ``OUT``:
+seed through neurosim's dask driver (:func:`neurosim.sweep.run_jobs`: a LocalCluster of one
+single-threaded worker process per core by default), then writes into ``OUT``:
 
 * ``results.json``: every acceptance criterion of spec §4 / §10.3 (a1-a6, b1-b2, c1-c7) with its
   value (median, IQR, share of seeds) and whether it holds, plus the run time;
@@ -24,13 +24,17 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
-import logging
 import os
 import platform
+import statistics
 import sys
 import time
 from pathlib import Path
 from typing import Any
+
+from neurosim.jsonio import write_json, write_text
+from neurosim.sweep import Job, Outcome, parse_seeds, run_jobs
+from neurosim.sweep.driver import default_workers
 
 EXPERIMENTS = {"a": "landmark_stability", "b": "confidence_recovery", "c": "manipulation"}
 
@@ -44,70 +48,45 @@ def run_one(key: str, seed: int, outdir: str, quick: bool) -> dict[str, Any]:
     t0 = time.perf_counter()
     m = _module(key).run_seed(seed, Path(outdir) / "traces", quick=quick)
     m["seconds"] = time.perf_counter() - t0
-    path = Path(outdir) / f"seed_{seed}.json"
-    tmp = path.with_suffix(".json.part")
-    tmp.write_text(json.dumps(m, indent=1, default=_jsonable))
-    os.replace(tmp, path)
+    write_json(Path(outdir) / f"seed_{seed}.json", m)
     return m
 
 
-def _jsonable(x: Any) -> Any:
-    import numpy as np
-
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    return str(x)
+def _seed_file(out: Path, key: str, seed: int) -> Path:
+    return out / key / f"seed_{seed}.json"
 
 
-def _pending(out: Path, keys: list[str], seeds: list[int]) -> list[tuple[str, int]]:
-    return [(k, s) for k in keys for s in seeds
-            if not (out / k / f"seed_{s}.json").exists()]
+def jobs(out: Path, keys: list[str], seeds: list[int], quick: bool) -> list[Job]:
+    """One job per (experiment, seed), the slowest experiment (a, then c, then b) first.
+
+    A job's expected duration is the median time of its experiment's finished seeds, when
+    some are: the driver then starts the longest first, so the cores stay busy to the end.
+    """
+    order = sorted(keys, key="acb".index)
+    expected: dict[str, float | None] = {}
+    for k in order:
+        done = [json.loads(f.read_text()).get("seconds") for f in (out / k).glob("seed_*.json")]
+        done = [x for x in done if x is not None]
+        expected[k] = statistics.median(done) if done else None
+    return [Job(f"{k}-seed{s}", run_one, (k, s, str(out / k), quick), expected[k])
+            for k in order for s in seeds]
 
 
-def execute(out: Path, todo: list[tuple[str, int]], workers: int, quick: bool,
-            progress: bool) -> list[str]:
-    """Run the (experiment, seed) pairs ``todo``; return the error messages of failed ones."""
-    from tqdm import tqdm
+def execute(out: Path, todo: list[Job], workers: int, progress: bool) -> list[Outcome]:
+    """Run the jobs whose seed file is missing (an interrupted call resumes); their outcomes."""
+    def done(job: Job) -> bool:
+        return _seed_file(out, *job.args[:2]).exists()
 
-    errors: list[str] = []
-    bar = tqdm(total=len(todo), unit="seed", desc="reproduce", disable=None if progress else True)
-    if workers == 0:  # in this process (debugging, tests)
-        for k, s in todo:
-            try:
-                run_one(k, s, str(out / k), quick)
-            except Exception as exc:  # noqa: BLE001 - reported, the others go on
-                errors.append(f"{k} seed {s}: {type(exc).__name__}: {exc}")
-            bar.update()
-        bar.close()
-        return errors
-    from distributed import Client, LocalCluster, as_completed
-
-    logging.getLogger("distributed").setLevel(logging.WARNING)
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
-        # the slowest experiment first, so that the cores stay busy to the end
-        order = sorted(todo, key=lambda ks: "acb".index(ks[0]))
-        futs = {client.submit(run_one, k, s, str(out / k), quick, pure=False): (k, s)
-                for k, s in order}
-        for fut in as_completed(futs):
-            k, s = futs[fut]
-            try:
-                fut.result()
-            except Exception as exc:  # noqa: BLE001
-                errors.append(f"{k} seed {s}: {type(exc).__name__}: {exc}")
-            bar.update()
-    bar.close()
-    return errors
+    return run_jobs(todo, workers=workers, done=done, progress=progress, desc="reproduce",
+                    unit="seed")
 
 
 def collect(out: Path, keys: list[str], seeds: list[int]) -> dict[str, Any]:
     """Criteria and figures of every experiment from the per-seed JSON files."""
     results: dict[str, Any] = {}
     for k in keys:
-        per_seed = [json.loads((out / k / f"seed_{s}.json").read_text()) for s in seeds
-                    if (out / k / f"seed_{s}.json").exists()]
+        per_seed = [json.loads(_seed_file(out, k, s).read_text()) for s in seeds
+                    if _seed_file(out, k, s).exists()]
         if not per_seed:
             continue
         mod = _module(k)
@@ -156,8 +135,6 @@ def markdown(results: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from neurosim.sweep import parse_seeds
-
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", default="1:41", help="seeds: A:B (A <= seed < B, as for "
@@ -165,8 +142,8 @@ def main(argv: list[str] | None = None) -> int:
                     "(spec §10.3: >= 40)")
     ap.add_argument("--experiments", nargs="+", choices=sorted(EXPERIMENTS), default=["a", "b",
                                                                                       "c"])
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                    help="dask worker processes (0: run in this process)")
+    ap.add_argument("--workers", type=int, default=default_workers(),
+                    help="dask worker processes (0: run in this process); default: the cores")
     ap.add_argument("--quick", action="store_true", help="shortened protocols (tests)")
     ap.add_argument("-o", "--output", default="results", help="output folder (default results/)")
     ap.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -176,22 +153,23 @@ def main(argv: list[str] | None = None) -> int:
     for k in args.experiments:
         (out / k / "traces").mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    todo = _pending(out, args.experiments, seeds)
-    errors = execute(out, todo, args.workers, args.quick, not args.quiet)
+    outcomes = execute(out, jobs(out, args.experiments, seeds, args.quick), args.workers,
+                       not args.quiet)
+    errors = [f"{o.job.args[0]} seed {o.job.args[1]}: {o.error}" for o in outcomes if not o.ok]
     wall = time.perf_counter() - t0
     results = {
         "seeds": seeds, "quick": args.quick, "workers": args.workers,
-        "wall_seconds_this_call": wall, "runs_this_call": len(todo),
+        "wall_seconds_this_call": wall, "runs_this_call": len(outcomes),
         "machine": {"cpu": platform.processor() or platform.machine(),
                     "cores": os.cpu_count(), "python": platform.python_version()},
         "errors": errors,
         "experiments": collect(out, args.experiments, seeds),
     }
-    (out / "results.json").write_text(json.dumps(results, indent=1, default=_jsonable) + "\n")
-    (out / "results.md").write_text(markdown(results))
+    write_json(out / "results.json", results)
+    write_text(out / "results.md", markdown(results))
     if not args.quiet:
         print(markdown(results))
-        print(f"{len(todo)} runs in {wall:.0f} s; results in {out / 'results.json'}")
+        print(f"{len(outcomes)} runs in {wall:.0f} s; results in {out / 'results.json'}")
     for e in errors:
         print(f"error: {e}", file=sys.stderr)
     return 1 if errors else 0
