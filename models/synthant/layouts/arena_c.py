@@ -14,7 +14,8 @@ from .resolved import Layout
 def arena_c_obstacles(p: ArenaCLayout) -> tuple[list[np.ndarray], list[str]]:
     """Return the wall-attached blocks of arena C and the wall (lower/upper) of each."""
     w, depth = p.obstacle_size
-    polys, sides = [], []
+    polys: list[np.ndarray] = []
+    sides: list[str] = []
     side = p.first_obstacle_side
     for x in p.obstacle_x:
         y0, y1 = (0.0, depth) if side == "lower" else (p.height - depth, p.height)

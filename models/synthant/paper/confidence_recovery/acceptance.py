@@ -50,14 +50,14 @@ def mann_whitney_less(a: ArrayLike, b: ArrayLike) -> float:
     """
     from scipy.stats import mannwhitneyu
 
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    a, b = a[~np.isnan(a)], b[~np.isnan(b)]
-    if a.size == 0 or b.size == 0:
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    x, y = x[~np.isnan(x)], y[~np.isnan(y)]
+    if x.size == 0 or y.size == 0:
         return math.nan
-    fin = np.concatenate([a, b])
+    fin = np.concatenate([x, y])
     big = (np.max(fin[np.isfinite(fin)]) + 1.0) * 10.0 if np.isfinite(fin).any() else 1.0
-    a, b = np.where(np.isinf(a), big, a), np.where(np.isinf(b), big, b)
-    return float(mannwhitneyu(a, b, alternative="less").pvalue)
+    x, y = np.where(np.isinf(x), big, x), np.where(np.isinf(y), big, y)
+    return float(mannwhitneyu(x, y, alternative="less").pvalue)
 
 
 def _b1(per_seed: list[dict[str, Any]], case: str, reading: str) -> dict[str, Any]:

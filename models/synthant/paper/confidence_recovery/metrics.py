@@ -90,7 +90,7 @@ def extract_search(ticks: ArrayLike, con: ArrayLike, events: list[dict[str, Any]
         "kind": pl.get("cause"), "theta_used": pl.get("theta"), "landmark": pl.get("landmark"),
         "ended": ended, "con_end": con_end,
         "duration": None if te is None else (te - t0) * dt,
-        "t_eps": (te - t0) * dt if confident else None,
+        "t_eps": (te - t0) * dt if confident and te is not None else None,
         "curve": [float(x) for x in cur[secs]],
     })
     return rec

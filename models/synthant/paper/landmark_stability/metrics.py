@@ -50,8 +50,11 @@ def episode_rows(legs: list[Path]) -> dict[str, Any]:
 def _contextual_params(t: Trace) -> dict[str, Any]:
     from neurosim.spec import loads
 
-    spec = loads(t.system_yaml, "trace")
-    return spec.processes["contextual"].module.params
+    text = t.system_yaml
+    module = None if text is None else loads(text, "trace").processes["contextual"].module
+    if module is None:
+        raise ValueError("the trace holds no system with a contextual module")
+    return module.params
 
 
 def readout(rows: dict[str, Any], run: int) -> dict[str, Any]:

@@ -6,13 +6,16 @@ import csv
 import math
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .acceptance import readout_value
 from .metrics import episode_rows, readout
 from .protocol import STABLE
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 def table_rows(per_seed: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -51,10 +54,10 @@ def figures(per_seed: list[dict[str, Any]], outdir: str | Path) -> list[Path]:
             and all(Path(p).exists() for p in m.get("traces", []))]
     if done:
         m = sorted(done, key=lambda m: readout_value(m, "C", "skew_peaks"))[len(done) // 2]
-        rows = episode_rows([Path(p) for p in m["traces"]])
+        legs = episode_rows([Path(p) for p in m["traces"]])
         fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
         for ax, k in zip(axes, "ABC", strict=True):
-            rd = readout(rows, m["readouts"][k]["run"])
+            rd = readout(legs, m["readouts"][k]["run"])
             if "density" not in rd:
                 ax.set_axis_off()
                 continue
@@ -99,7 +102,7 @@ def figures(per_seed: list[dict[str, Any]], outdir: str | Path) -> list[Path]:
     return paths
 
 
-def _save(fig, path: Path) -> Path:
+def _save(fig: Figure, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     fig.savefig(path, dpi=110)

@@ -20,7 +20,7 @@ ROI_RADIUS = 0.35  # m, spec §4.3
 BASELINE_RUNS = 5  # runs 17..21 before the manipulation at 22
 
 
-def leave_index(xy: np.ndarray, nest: Sequence[float], nest_radius: float) -> int:
+def leave_index(xy: np.ndarray, nest: Sequence[float] | np.ndarray, nest_radius: float) -> int:
     """Index of the first pose outside the nest disc (see the module notes).
 
     Parameters
