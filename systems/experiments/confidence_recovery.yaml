@@ -35,7 +35,7 @@
 # Per condition it records con(t) from the search's onset for 120 s (the `confidence` group
 # while `search_on` is 1, then the value the search ended with) and T_ε, the time from the
 # search's start to its end with con > ε = 0.6 (the `search` end event, ended = confident);
-# criteria b1, b2 and Fig. 7: models/synthant/paper/confidence_recovery.py. Reported figures
+# criteria b1, b2 and Fig. 7: models/synthant/paper/confidence_recovery/. Reported figures
 # need >= 40 seeds (§10.3).
 neurosim: 1
 name: confidence_recovery

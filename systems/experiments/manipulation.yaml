@@ -12,7 +12,7 @@
 #   neurosim plot /tmp/c_3.h5 --kind trajectory --episodes 20:25
 #
 # Metrics and criteria c1-c7 (TRT, normalised TRT, T_ROI, search anchors, straightness):
-# models/synthant/paper/manipulation.py. Reported figures need >= 40 seeds (§10.3).
+# models/synthant/paper/manipulation/. Reported figures need >= 40 seeds (§10.3).
 neurosim: 1
 name: manipulation
 dt: 0.0333333333333
