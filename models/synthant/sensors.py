@@ -26,13 +26,20 @@ keeps the whole sensor suite at a few tens of microseconds per tick.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
+from typing import overload
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .popcode import TWO_PI, von_mises_code
 
 
-def wrap_angle(a):
+@overload
+def wrap_angle(a: float) -> float: ...
+@overload
+def wrap_angle(a: ArrayLike) -> np.ndarray: ...
+def wrap_angle(a: float | ArrayLike) -> float | np.ndarray:
     """Wrap angles to (-pi, pi].
 
     Parameters
@@ -73,7 +80,7 @@ def pixel_angles(n: int, fov: float = TWO_PI) -> np.ndarray:
     return -fov / 2.0 + (np.arange(n) + 0.5) * (fov / n)
 
 
-def unit_vectors(angles) -> np.ndarray:
+def unit_vectors(angles: ArrayLike) -> np.ndarray:
     """Return the ``(2, N)`` unit vectors of ``angles`` (radians)."""
     a = np.asarray(angles, dtype=float)
     return np.stack([np.cos(a), np.sin(a)])
@@ -169,7 +176,7 @@ class Segments:
         ``(S, 2)`` segment end points.
     """
 
-    def __init__(self, a, b):
+    def __init__(self, a: ArrayLike, b: ArrayLike) -> None:
         self.a = np.asarray(a, dtype=float).reshape(-1, 2)
         self.b = np.asarray(b, dtype=float).reshape(-1, 2)
         e = self.b - self.a
@@ -239,7 +246,7 @@ def box_depth(x: float, y: float, dirs: np.ndarray, width: float, height: float)
     return t.min(axis=0)
 
 
-def polygon_edges(polygons) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def polygon_edges(polygons: Iterable[ArrayLike]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Edges of closed polygons as segment arrays, oriented counter-clockwise.
 
     Parameters
@@ -422,7 +429,7 @@ def camera_colour(landmark: np.ndarray, hue: np.ndarray, sector: np.ndarray, sec
     return out
 
 
-def odour_concentration(points, feeder, sigma: float):
+def odour_concentration(points: ArrayLike, feeder: ArrayLike, sigma: float) -> np.ndarray:
     """Odour field ``C(x) = exp(-|x - x_f|^2 / (2 sigma^2))`` at ``points`` ``(..., 2)``."""
     d = np.asarray(points, dtype=float) - np.asarray(feeder, dtype=float)
     return np.exp(-(d * d).sum(axis=-1) / (2.0 * sigma * sigma))
@@ -464,7 +471,7 @@ def step_length(dx: float, dy: float, heading_mid: float) -> float:
     return dx * np.cos(heading_mid) + dy * np.sin(heading_mid)
 
 
-def discs_touch(p, r1: float, q, r2: float) -> bool:
+def discs_touch(p: Sequence[float], r1: float, q: Sequence[float], r2: float) -> bool:
     """Whether discs ``(p, r1)`` and ``(q, r2)`` overlap or touch."""
     dx = p[0] - q[0]
     dy = p[1] - q[1]

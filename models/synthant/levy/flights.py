@@ -65,11 +65,11 @@ def levy_cdf(x: ArrayLike, mu: float = 2.0, l_min: float = 0.05, l_max: float = 
     F(x) = (l_min^{1−μ} − x^{1−μ}) / (l_min^{1−μ} − l_max^{1−μ}); for μ = 1,
     F(x) = ln(x/l_min) / ln(l_max/l_min). Clipped to [0, 1] outside the support.
     """
-    x = np.clip(np.asarray(x, dtype=float), l_min, l_max)
+    xc = np.clip(np.asarray(x, dtype=float), l_min, l_max)
     if mu == 1.0:
-        return np.log(x / l_min) / math.log(l_max / l_min)
+        return np.log(xc / l_min) / math.log(l_max / l_min)
     s = 1.0 - mu
-    return (l_min**s - x**s) / (l_min**s - l_max**s)
+    return (l_min**s - xc**s) / (l_min**s - l_max**s)
 
 
 def levy_median(mu: float = 2.0, l_min: float = 0.05, l_max: float = 1.5) -> float:

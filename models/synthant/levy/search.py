@@ -7,7 +7,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from .flights import levy_lengths
 from .params import (
@@ -46,6 +45,24 @@ class LevySearch:
 
     Odour pre-empts the search at any time; ``T_search_max`` aborts it.
     """
+
+    # the search's state, (re)set by _clear (and restored by load_state)
+    _active: bool
+    _kind: Kind | None
+    _theta: float
+    _m: tuple[float, float] | None
+    _anchor: tuple[float, float] | None
+    _anchors: list[tuple[float, float, float, str]]
+    _events: list[tuple[Any, float]]
+    _n_anon: int
+    _con: float
+    _phase: str
+    _t: float
+    _t_window: float
+    _t_transit: float
+    _transit_timeout: float
+    _windows: int
+    _flight: dict[str, Any] | None
 
     def __init__(self, params: LevyParams | None = None,
                  rng: np.random.Generator | None = None) -> None:
@@ -116,7 +133,7 @@ class LevySearch:
 
     def start(
         self,
-        anchor: ArrayLike,
+        anchor: Sequence[float] | np.ndarray,
         kind: Kind,
         confidence: float,
         *,
@@ -174,7 +191,7 @@ class LevySearch:
 
     def step(
         self,
-        position: ArrayLike,
+        position: Sequence[float] | np.ndarray,
         confidence: float | Sequence[float] | None = None,
         odour_detected: bool = False,
         dt: float = 1.0 / 30.0,
@@ -228,19 +245,18 @@ class LevySearch:
             self._begin_window(pos)
 
         if self._phase == "transit":
-            if _dist(pos, self._anchor) <= p.arrive_tol:
+            if _dist(pos, self._i) <= p.arrive_tol:
                 self._begin_window(pos)
             elif self._t_transit > self._transit_timeout:
                 self._advance_anchor("unreachable")
                 self._begin_window(pos)
 
         if self._phase == "transit":
-            target = (self._anchor[0] - pos[0], self._anchor[1] - pos[1])
+            target = (self._i[0] - pos[0], self._i[1] - pos[1])
             self._t_transit += dt
         else:
             if confidence is not None:
-                scalar = np.ndim(confidence) == 0
-                rs = [float(confidence)] if scalar else [float(r) for r in confidence]
+                rs = [float(r) for r in np.ravel(confidence)]
                 if rs:
                     self._add_events(rs, ids)
                     if self._con > p.eps:
@@ -296,12 +312,12 @@ class LevySearch:
 
     def _clear(self) -> None:
         self._active = False
-        self._kind: str | None = None
+        self._kind = None
         self._theta = math.nan
-        self._m: tuple[float, float] | None = None
-        self._anchor: tuple[float, float] | None = None
-        self._anchors: list[tuple[float, float, float, str]] = []
-        self._events: list[tuple[Any, float]] = []
+        self._m = None
+        self._anchor = None
+        self._anchors = []
+        self._events = []
         self._n_anon = 0
         self._con = math.nan
         self._phase = "idle"
@@ -310,7 +326,13 @@ class LevySearch:
         self._t_transit = 0.0
         self._transit_timeout = math.inf
         self._windows = 0
-        self._flight: dict[str, Any] | None = None
+        self._flight = None
+
+    @property
+    def _i(self) -> tuple[float, float]:
+        """The current anchor of the search (set from :meth:`start` on)."""
+        assert self._anchor is not None, "no search was started"
+        return self._anchor
 
     def _end(self, reason: str) -> SearchCommand:
         self._active = False
@@ -342,7 +364,7 @@ class LevySearch:
     def _begin_window(self, pos: tuple[float, float]) -> None:
         """Top of §3.1's outer loop: transit to i if it is far, else start a dwell window."""
         p = self.params
-        d = _dist(pos, self._anchor)
+        d = _dist(pos, self._i)
         self._flight = None
         if d > p.arrive_tol:
             self._phase = "transit"
@@ -354,7 +376,7 @@ class LevySearch:
 
     def _advance_anchor(self, cause: str) -> None:
         """§3.1: reset to m at the nest, else step min(Δ, |i|) towards the nest (PI origin)."""
-        x, y = self._anchor
+        x, y = self._i
         r = math.hypot(x, y)
         if r <= self.params.r_nest:
             self._anchor = self._m
@@ -364,13 +386,13 @@ class LevySearch:
             # landing exactly on the origin when the step covers the rest, so the next
             # window's check resets the anchor
             self._anchor = (0.0, 0.0) if s >= 1.0 else (x - s * x, y - s * y)
-        self._anchors.append((self._t, self._anchor[0], self._anchor[1], cause))
+        self._anchors.append((self._t, self._i[0], self._i[1], cause))
 
     def _draw_flight(self, pos: tuple[float, float]) -> None:
         p = self.params
         length = levy_lengths(self.rng, None, p.mu, p.l_min, p.l_max)
-        ax, ay = self._anchor
-        if _dist(pos, self._anchor) > p.R_t:
+        ax, ay = self._i
+        if _dist(pos, self._i) > p.R_t:
             # the tether keeps the walk "from i": head back within ±45° of the bearing to i
             half = math.radians(p.tether_half_angle_deg)
             phi = math.atan2(ay - pos[1], ax - pos[0]) + self.rng.uniform(-half, half)
@@ -387,6 +409,7 @@ class LevySearch:
     def _flight_done(self, pos: tuple[float, float]) -> bool:
         p = self.params
         f = self._flight
+        assert f is not None  # only asked of a current flight
         leg_length = f["length"] if f["leg"] == "straight" else 0.5 * f["length"]
         if f["t"] > p.flight_timeout_factor * leg_length / p.v0 + p.flight_timeout_extra:
             return True

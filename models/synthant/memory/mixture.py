@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -128,7 +129,7 @@ def mixture_density(components: Sequence[Component], grid: AnswerGrid) -> np.nda
 
 def components_from(vectors: Sequence, rs: Sequence[float], t_rets: Sequence[float],
                     p: MemoryParams, extra_weights: Sequence[float] | None = None,
-                    **meta_lists) -> list[Component]:
+                    **meta_lists: Sequence[Any]) -> list[Component]:
     """Build components from path vectors (2-vectors), reliabilities and retention times.
 
     Weights are t_i/t_tot (eq. 10), times ``extra_weights`` if given (``path_weight = mean_r``),

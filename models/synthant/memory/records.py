@@ -78,10 +78,10 @@ class Segment:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Segment:
         """Inverse of :meth:`to_dict`."""
-        arr = {k: None if d[k] is None else np.array(d[k], dtype=float) for k in ("e", "B", "G",
-                                                                                  "P")}
-        return cls(identity=int(d["identity"]), run=int(d["run"]), tick=int(d["tick"]),
-                   tau=float(d["tau"]), tau_tick=int(d["tau_tick"]), **arr)
+        B, G, P = (np.array(d[k], dtype=float) for k in ("B", "G", "P"))
+        e = None if d["e"] is None else np.array(d["e"], dtype=float)
+        return cls(identity=int(d["identity"]), e=e, B=B, G=G, P=P, run=int(d["run"]),
+                   tick=int(d["tick"]), tau=float(d["tau"]), tau_tick=int(d["tau_tick"]))
 
 
 @dataclass

@@ -14,6 +14,7 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .mixture import AnswerGrid, Component, MemoryAnswer, answer_from, components_from
 from .params import MemoryParams
@@ -115,8 +116,8 @@ class ContextualMemory:
         self.r[identity] = r
         return r
 
-    def on_encounter(self, identity: int, features, p_obs, hda_local, G, tick: int
-                     ) -> EncounterResult:
+    def on_encounter(self, identity: int, features: ArrayLike, p_obs: ArrayLike,
+                     hda_local: ArrayLike, G: ArrayLike, tick: int) -> EncounterResult:
         """Handle one encounter event: expectation check, eq. 12, t_ret, STM append.
 
         Parameters
@@ -170,7 +171,7 @@ class ContextualMemory:
         self._last_event, self._last_result = (identity, int(tick)), res
         return res
 
-    def check_missing(self, position, tick: int, perceived: Iterable[int] = ()
+    def check_missing(self, position: ArrayLike, tick: int, perceived: Iterable[int] = ()
                       ) -> list[EncounterResult]:
         """Revised missing-landmark check (F2-F4); call every tick except in FEEDER_APPROACH.
 
@@ -209,7 +210,7 @@ class ContextualMemory:
 
     # ---------------------------------------------------------------- STM → LTM
 
-    def on_goal(self, hda_local, G, tick: int) -> LTMSequence:
+    def on_goal(self, hda_local: ArrayLike, G: ArrayLike, tick: int) -> LTMSequence:
         """Feeder contact: append the goal segment, copy the STM into the LTM, clear the STM.
 
         The caller resets the local HDA B. The LTM keeps at most N_L sequences (FIFO).
@@ -230,7 +231,7 @@ class ContextualMemory:
 
     # ---------------------------------------------------------------- recall
 
-    def recall(self, features, tick: int, chain: bool = True) -> list[Recalled]:
+    def recall(self, features: ArrayLike, tick: int, chain: bool = True) -> list[Recalled]:
         r"""Match the features against the LTM: collectors, selection, chaining (§1.5, F6).
 
         Notes
@@ -259,10 +260,10 @@ class ContextualMemory:
             cmax = max(c.collector for c in cand)
             cand = [c for c in cand if c.collector >= self.p.rho_WTA * cmax]
         if chain:
-            for c in cand:
-                seq = self.sequence(c.uid)
-                if seq is not None and c.index + 1 < len(seq.segments):
-                    nxt = seq.segments[c.index + 1]
+            for rc in cand:
+                chained = self.sequence(rc.uid)
+                if chained is not None and rc.index + 1 < len(chained.segments):
+                    nxt = chained.segments[rc.index + 1]
                     nxt.tau, nxt.tau_tick = self.p.tau_reset, int(tick)
         self.last_recall = cand
         return cand
@@ -339,7 +340,11 @@ class ContextualMemory:
         """
         recalled = self.last_recall if recalled is None else recalled
         grid = grid or self.grid
-        vecs, rs, ts, mean_r, meta = [], [], [], [], {k: [] for k in (
+        vecs: list[np.ndarray] = []
+        rs: list[float] = []
+        ts: list[int] = []
+        mean_r: list[float] = []
+        meta: dict[str, list[Any]] = {k: [] for k in (
             "uid", "index", "goal_uid", "goal_index", "through_nest")}
         for rc in recalled:
             found = self.path(rc.uid, rc.index, goal)
@@ -347,6 +352,7 @@ class ContextualMemory:
                 continue
             v, gseq, g, through = found
             seq = self.sequence(rc.uid)
+            assert seq is not None  # path() found it
             ident = seq.segments[rc.index].identity
             vecs.append(v)
             rs.append(self.reliability(ident))
@@ -356,8 +362,8 @@ class ContextualMemory:
                        else seq.segments[:rc.index + 1] + gseq.segments[:g])
             ids = [s.identity for s in on_path if not s.is_goal]
             mean_r.append(float(np.mean([self.reliability(i) for i in ids])) if ids else 1.0)
-            for k, val in zip(meta, (rc.uid, rc.index, gseq.uid, g, through), strict=True):
-                meta[k].append(val)
+            for key, val in zip(meta, (rc.uid, rc.index, gseq.uid, g, through), strict=True):
+                meta[key].append(val)
         comps = components_from(vecs, rs, ts, self.p,
                                 mean_r if self.p.path_weight == "mean_r" else None, **meta)
         ans = answer_from(comps, grid)
@@ -367,6 +373,7 @@ class ContextualMemory:
         nxt_id = nxt_pos = None
         if not c.through_nest:
             seq = self.sequence(c.uid)
+            assert seq is not None  # the answer was just computed from it
             k = c.index + 1
             if k < c.goal_index and not seq.segments[k].is_goal:
                 nxt_id, nxt_pos = seq.segments[k].identity, seq.segments[k].P.copy()
