@@ -1,6 +1,7 @@
-"""`neurosim sweep`: the grid, traces equal to direct runs, resume, errors, --scheduler."""
+"""`neurosim sweep`: grid, traces equal to direct runs, resume, errors, --scheduler; the driver."""
 
 import json
+import math
 
 import h5py
 import numpy as np
@@ -8,7 +9,7 @@ import pytest
 
 from neurosim.cli import main
 from neurosim.errors import ConfigError
-from neurosim.sweep import parse_grid, parse_seeds, plan, split_values, sweep
+from neurosim.sweep import Job, parse_grid, parse_seeds, plan, run_jobs, split_values, sweep
 
 pytest.importorskip("distributed")
 
@@ -156,3 +157,40 @@ def test_existing_scheduler(system, tmp_path):
     assert summary["complete"] == 4 and summary["failed"] == 0
     assert {r["name"] for r in summary["runs"]} == {
         f"seed{s:04d}__stimuli.0.values={v}" for s in (4, 5) for v in ("1", "0.5")}
+
+
+def test_driver_runs_on_two_workers_skips_done_jobs_and_reports_each_failure():
+    jobs = [Job(f"sqrt{x}", math.sqrt, (float(x),)) for x in (0, 1, 4, 9)]
+    jobs.append(Job("negative", math.sqrt, (-1.0,)))
+    seen = []
+    outcomes = run_jobs(jobs, workers=2, done=lambda job: job.name == "sqrt0",
+                        on_result=seen.append)
+    assert seen == outcomes  # reported here as each one arrives
+    by_name = {o.job.name: o for o in outcomes}
+    assert sorted(by_name) == ["negative", "sqrt1", "sqrt4", "sqrt9"]  # sqrt0 was done
+    assert [by_name[f"sqrt{x}"].value for x in (1, 4, 9)] == [1.0, 2.0, 3.0]
+    assert all(by_name[f"sqrt{x}"].ok for x in (1, 4, 9))
+    bad = by_name["negative"]
+    assert not bad.ok and bad.value is None and bad.error == "ValueError: math domain error"
+    assert run_jobs(jobs, workers=2, done=lambda job: True) == []  # nothing to do: no cluster
+
+
+def test_driver_starts_unknown_then_longest_jobs_first():
+    calls = []
+
+    def work(name):  # workers=0 runs here, in order, so a closure can record the order
+        calls.append(name)
+        if name == "fails":
+            raise ConfigError("a bad parameter")
+        return name
+
+    jobs = [Job("short", work, ("short",), 1.0), Job("unknown", work, ("unknown",)),
+            Job("long", work, ("long",), 5.0), Job("fails", work, ("fails",), 3.0)]
+    outcomes = run_jobs(jobs, workers=0)
+    assert calls == ["unknown", "long", "fails", "short"]
+    assert [o.value for o in outcomes] == ["unknown", "long", None, "short"]
+    assert outcomes[2].error == "error: a bad parameter"  # a neurosim error as it prints
+    with pytest.raises(ValueError, match="unique"):
+        run_jobs([jobs[0], jobs[0]], workers=0)
+    with pytest.raises(ConfigError, match=">= 0"):
+        run_jobs(jobs, workers=-1)
