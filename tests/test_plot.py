@@ -193,8 +193,11 @@ def test_bad_input_is_exit_2_with_one_message(ring, tmp_path, capsys, argv, mess
 def test_unknown_kind_lists_the_kinds(ring, capsys):
     assert main(["plot", str(ring), "--kind", "nope"]) == 2
     known = capsys.readouterr().err.strip().split("known: ")[1].split(", ")
-    # wta_ring uses no plugin; plugin kinds are there only if a plugin was loaded before
-    assert {"space", "time"} <= set(known) <= {"space", "time", "density", "trajectory"}
+    # the plot command loads the installed plugins (their kinds and options); kinds this
+    # file registers itself are named test.*
+    assert {"space", "time", "density", "trajectory"} <= set(known)
+    assert all(k.startswith("test.") for k in set(known) - {"space", "time", "density",
+                                                            "trajectory"})
 
 
 def test_missing_trace_is_exit_2(tmp_path, capsys):
@@ -223,6 +226,48 @@ def test_missing_plugin_does_not_stop_generic_kinds(tmp_path, capsys):
     assert main(["plot", str(path), "--kind", "time", "-o", str(tmp_path / "a.png")]) == 0
     assert main(["plot", str(path), "--kind", "fancy"]) == 2
     assert "plugin 'no_such_plugin_xyz'" in capsys.readouterr().err
+
+
+def test_a_kind_takes_only_its_own_options(ring, tmp_path, capsys):
+    assert main(["plot", str(ring), "--kind", "time", "--tick", "5", "-o",
+                 str(tmp_path / "x.png")]) == 2
+    assert ("plot kind 'time' takes no --tick (its options: --groups, --state, --ticks, "
+            "--cells, --vmin, --vmax)") in capsys.readouterr().err
+    with pytest.raises(ConfigError, match="plot kind 'space' takes no --cells"):
+        P.figure(ring, "space", cells=[1])
+
+
+def _max_plot(trace, args):
+    fig = P.new_figure((3.0, 2.0))
+    ax = fig.add_subplot()
+    ax.plot(trace.group(args.groups[0], "act").max(axis=1) * args.test_scale)
+    return fig
+
+
+def test_a_registered_kind_brings_its_options(ring, tmp_path):
+    if "test.max" not in P.PLOTS:
+        P.plot_kind("test.max", P.plot_option("--groups", "groups to plot", nargs="+",
+                                              metavar="GROUP"),
+                    P.plot_option("--test-scale", "scale factor [2]", type=float,
+                                  default=2.0))(_max_plot)
+    assert [o.flag for o in P.kind_options("test.max")] == ["--groups", "--test-scale"]
+    assert P.default_args().test_scale == 2.0
+    with Trace(ring) as tr:
+        peak = tr.group("ring", "act").max(axis=1)
+        fig = P.figure(tr, "test.max", groups=["ring"])
+        np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), 2 * peak, rtol=1e-6)
+    png = tmp_path / "max.png"  # the command line has the option too
+    assert main(["plot", str(ring), "--kind", "test.max", "--groups", "ring", "--test-scale",
+                 "0.5", "-o", str(png)]) == 0
+    assert_png(png, min_bytes=1000)
+    with pytest.raises(ConfigError, match="takes no --test-scale"):
+        P.figure(ring, "time", test_scale=3.0)
+
+
+def test_an_option_must_mean_the_same_for_every_kind():
+    with pytest.raises(ValueError, match="declares --state with"):
+        P.plot_kind("test.conflict", P.plot_option("--state", "state", default="vm"))(_max_plot)
+    assert "test.conflict" not in P.PLOTS
 
 
 def test_plot_kinds_are_registered():

@@ -1,6 +1,8 @@
 """synthant plot kinds (trajectory, density) on small hand-written arena traces."""
 
 import json
+import subprocess
+import sys
 
 import matplotlib
 
@@ -121,6 +123,28 @@ def test_bad_options_are_exit_2(ant, capsys, extra, message):
     assert main(["plot", str(ant), "--kind", kind, *extra]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+def test_an_option_of_another_kind_is_exit_2(ant, capsys):
+    assert main(["plot", str(ant), "--kind", "trajectory", "--sigma", "0.1"]) == 2
+    err = capsys.readouterr().err
+    assert "plot kind 'trajectory' takes no --sigma (its options: --episodes, --module, " \
+           "--color)" in err
+
+
+def test_plot_help_lists_the_plugin_options_and_only_plot_loads_plugins():
+    # in a fresh interpreter: building the command line imports no plugin; `plot --help` does
+    code = ("import sys; from neurosim.cli import parser; ap = parser(); "
+            "print('synthant' in sys.modules); ap.parse_args(['plot', '--help'])")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    first, help_text = done.stdout.split("\n", 1)
+    assert first == "False"
+    assert "plot kind: density, space, time, trajectory" in " ".join(help_text.split())
+    for option in ("--episodes", "--module", "--color", "--sigma", "--bins"):
+        assert option in help_text
+    assert "trajectory, density plots:" in help_text and "density plots:" in help_text
 
 
 def test_trace_without_arena_is_exit_2(tmp_path, capsys):
