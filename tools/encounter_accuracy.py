@@ -14,6 +14,9 @@ stretch extended by ``--slack`` ticks after it, for the perception latency):
 
 * *detected*: a pass of the labelled landmark, the first event of that pass; a later one in the
   same pass is a *duplicate*;
+* *boundary*: no pass of the labelled landmark, but it was within r_det + hysteresis: a
+  landmark 8 pixels wide can be 0.287-0.328 m away (pixel quantisation, spec §1.4 counts the
+  range estimate), so these are neither true nor false;
 * *identity error*: no pass of the labelled landmark, but a pass of another one;
 * *false*: identity errors plus events with no landmark within range at all;
 * *missed*: a true pass without a detected event.
@@ -93,8 +96,8 @@ def score_trace(path: Path, slack: int) -> dict[str, Any]:
         events = tr.events("encounter")
         glimpses = len(tr.events("glimpse"))
     row = {int(t): i for i, t in enumerate(ticks)}
-    c = {"passes": 0, "detected": 0, "missed": 0, "false": 0, "identity_errors": 0,
-         "duplicates": 0, "glimpses": glimpses}
+    c = {"passes": 0, "detected": 0, "missed": 0, "boundary": 0, "false": 0,
+         "identity_errors": 0, "duplicates": 0, "glimpses": glimpses}
     latency: list[int] = []
     range_err: list[float] = []
     bearing_err: list[float] = []
@@ -104,12 +107,15 @@ def score_trace(path: Path, slack: int) -> dict[str, Any]:
         xy = pose[i0:i1 + 1, :2]
         found: dict[tuple[str, int], int] = {}  # (landmark, pass index) -> events matched
         truth: dict[str, list[tuple[int, int, int]]] = {}
+        near: dict[str, np.ndarray] = {}  # ticks within r_det + hysteresis
         for j, name in enumerate(names):
             lm = landmarks[ep["index"], j]
             if np.isnan(lm).any():
                 truth[name] = []
                 continue
-            truth[name] = passes(np.hypot(*(xy - lm).T), R_DET, R_DET + HYSTERESIS)
+            dist = np.hypot(*(xy - lm).T)
+            truth[name] = passes(dist, R_DET, R_DET + HYSTERESIS)
+            near[name] = dist <= R_DET + HYSTERESIS
         c["passes"] += sum(len(v) for v in truth.values())
         for ev in (e for e in events if e["episode"] == ep["index"]):
             t = row[ev["tick"]] - i0
@@ -117,6 +123,9 @@ def score_trace(path: Path, slack: int) -> dict[str, Any]:
             hits = {n: [k for k, (a, _, b) in enumerate(ps) if a <= t <= b + slack]
                     for n, ps in truth.items()}
             own = hits.get(label, [])
+            if not own and label in near and near[label][t]:
+                c["boundary"] += 1
+                continue
             if not own:
                 c["false"] += 1
                 c["identity_errors"] += any(hits.values())
@@ -164,8 +173,8 @@ def _stats(x: list[float]) -> dict[str, float | None]:
 
 def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """Totals of the counts and distributions of latency and errors over the seeds."""
-    counts = ["passes", "detected", "missed", "false", "identity_errors", "duplicates",
-              "glimpses"]
+    counts = ["passes", "detected", "missed", "boundary", "false", "identity_errors",
+              "duplicates", "glimpses"]
     s: dict[str, Any] = {k: int(sum(r[k] for r in rows)) for k in counts}
     lat = [v for r in rows for v in r["latency"]]
     rng = [v for r in rows for v in r["range_err"]]
@@ -186,7 +195,8 @@ def _fmt(s: dict[str, Any]) -> str:
         return f"{d['median']:{f}} [{d['p10']:{f}}, {d['p90']:{f}}]"
 
     return (f"passes {s['passes']}  detected {s['detected']}  missed {s['missed']}  "
-            f"false {s['false']} (identity {s['identity_errors']})  duplicates "
+            f"boundary {s['boundary']}  false {s['false']} (identity {s['identity_errors']})  "
+            "duplicates "
             f"{s['duplicates']}  glimpses {s['glimpses']}\n"
             f"    latency ticks {q(s['latency_ticks'], '.0f')}  |range err| m "
             f"{q(s['abs_range_err_m'], '.3f')}  range err m {q(s['range_err_m'], '+.3f')}  "
