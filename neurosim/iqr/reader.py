@@ -15,6 +15,7 @@ from xml.parsers import expat
 
 from ..errors import ConfigError, Location
 from ..spec.commented import RESERVED
+from ..spec.yamlio import read_bytes
 
 __all__ = ["first", "is_true", "kids", "natural", "note_text", "parse_xml", "positive_int",
            "safe_name", "unique"]
@@ -26,15 +27,7 @@ def parse_xml(path: Path, shown: str) -> tuple[ET.Element, dict[ET.Element, tupl
     ElementTree's parser does not report positions, so the tree is built from the expat
     events (the parser ElementTree itself uses). External entities and DTDs are not loaded.
     """
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise ConfigError(f"file not found: {shown}", Location(shown)) from None
-    except IsADirectoryError:
-        raise ConfigError(f"is a directory, not an IQR system file: {shown}",
-                          Location(shown)) from None
-    except OSError as exc:
-        raise ConfigError(f"cannot read {shown}: {exc.strerror}", Location(shown)) from None
+    raw = read_bytes(path, "an IQR system file", Location(shown))
     parser = expat.ParserCreate()
     where: dict[ET.Element, tuple[int, int]] = {}
     stack: list[ET.Element] = []

@@ -54,22 +54,32 @@ def _loc(path: str, mark: Any) -> Location:
     return Location(path, mark.line + 1, mark.column + 1)
 
 
+def read_bytes(path: Path, kind: str, where: Location | None = None) -> bytes:
+    """Read an input file; a missing, unreadable or directory path is a ConfigError.
+
+    ``kind`` names what the file should be (``"a YAML file"``), ``where`` the place that named
+    it (default: the file itself).
+    """
+    shown = str(path)
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        raise ConfigError(f"file not found: {shown}", where or Location(shown)) from None
+    except IsADirectoryError:
+        raise ConfigError(f"is a directory, not {kind}: {shown}",
+                          where or Location(shown)) from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read {shown}: {exc.strerror}",
+                          where or Location(shown)) from None
+
+
 def read_text(path: Path, where: Location | None = None) -> str:
     """Read a system file as UTF-8 text.
 
     Every reason it cannot be used is turned into a ConfigError.
     """
     shown = str(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise ConfigError(f"file not found: {shown}", where or Location(shown)) from None
-    except IsADirectoryError:
-        raise ConfigError(f"is a directory, not a YAML file: {shown}",
-                          where or Location(shown)) from None
-    except OSError as exc:
-        raise ConfigError(f"cannot read {shown}: {exc.strerror}",
-                          where or Location(shown)) from None
+    raw = read_bytes(path, "a YAML file", where)
     if b"\x00" in raw:
         raise ConfigError("binary file, expected YAML text", Location(shown, 1, 1))
     try:
