@@ -26,10 +26,10 @@ import importlib
 import json
 import os
 import platform
-import statistics
 import sys
 import time
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 from neurosim.jsonio import write_json, write_text
@@ -39,7 +39,7 @@ from neurosim.sweep.driver import default_workers
 EXPERIMENTS = {"a": "landmark_stability", "b": "confidence_recovery", "c": "manipulation"}
 
 
-def _module(key: str):
+def _module(key: str) -> ModuleType:
     return importlib.import_module(f"synthant.paper.{EXPERIMENTS[key]}")
 
 
@@ -65,9 +65,8 @@ def jobs(out: Path, keys: list[str], seeds: list[int], quick: bool) -> list[Job]
     order = sorted(keys, key="acb".index)
     expected: dict[str, float | None] = {}
     for k in order:
-        done = [json.loads(f.read_text()).get("seconds") for f in (out / k).glob("seed_*.json")]
-        done = [x for x in done if x is not None]
-        expected[k] = statistics.median(done) if done else None
+        expected[k] = _median([json.loads(f.read_text()).get("seconds")
+                               for f in (out / k).glob("seed_*.json")])
     return [Job(f"{k}-seed{s}", run_one, (k, s, str(out / k), quick), expected[k])
             for k in order for s in seeds]
 
@@ -101,9 +100,9 @@ def collect(out: Path, keys: list[str], seeds: list[int]) -> dict[str, Any]:
     return results
 
 
-def _median(xs) -> float | None:
-    xs = sorted(x for x in xs if x is not None)
-    return xs[len(xs) // 2] if xs else None
+def _median(xs: list[float | None]) -> float | None:
+    known = sorted(x for x in xs if x is not None)
+    return known[len(known) // 2] if known else None
 
 
 def _fmt(v: Any, depth: int = 0) -> str:

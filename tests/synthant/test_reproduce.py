@@ -16,7 +16,7 @@ def reproduce(root):
 
 
 def test_jobs_slowest_experiment_first_with_measured_durations(reproduce, tmp_path):
-    for key, seed, seconds in [("a", 1, 30.0), ("a", 2, 50.0), ("c", 1, 20.0)]:
+    for key, seed, seconds in [("a", 1, 30.0), ("a", 2, 50.0), ("a", 3, 40.0), ("c", 1, 20.0)]:
         (tmp_path / key).mkdir(exist_ok=True)
         (tmp_path / key / f"seed_{seed}.json").write_text(json.dumps({"seconds": seconds}))
     (tmp_path / "b").mkdir()
