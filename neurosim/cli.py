@@ -198,18 +198,13 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_schedule(args: argparse.Namespace) -> int:
-    """Print one cycle of the tick schedule (``neurosim schedule``)."""
+    """Print one cycle of the operation list the simulator runs (``neurosim schedule``)."""
     from .build import build
+    from .schedule import format_schedule
     from .simulator import Simulator
 
     spec = _load(args)
-    sim = Simulator(build(spec))
-    print(f"# {spec.name}: one cycle of {sim.cycle} tick(s); phases: groups, stimuli, modules, "
-          "connections, record")
-    for k, ops in sim.schedule():
-        print(f"tick {k} (mod {sim.cycle}):")
-        for i, op in enumerate(ops, 1):
-            print(f"  {i:3d}. {op}")
+    print(format_schedule(spec.name, Simulator(build(spec)).ops))
     return 0
 
 

@@ -50,6 +50,11 @@ class ModuleContext:
         The system seed, from which :meth:`stream` derives the named streams.
     tick, episode : int
         Current tick and episode index, kept up to date by the simulator.
+    closing : bool
+        True during an episode's closing tick: the tick after the one in which a module
+        called :meth:`end_episode`. It runs all its phases (every module sees the inputs its
+        groups carry from the tick before); a module may hold still in it (the arena does
+        not move the robot). The episode ends after it.
     peers : Mapping of str to Module
         Every module of the system by process name (read-only), set by the build once all
         modules exist: available in :meth:`Module.init` and later, not in ``__init__``. A
@@ -63,6 +68,7 @@ class ModuleContext:
     tick: int = 0
     episode: int = 0
     outcome: str | None = None
+    closing: bool = False
     events: list[Event] = field(default_factory=list)
     peers: Mapping[str, Module] = field(default_factory=lambda: MappingProxyType({}))
 
@@ -88,7 +94,11 @@ class ModuleContext:
         return stream(self.seed, "module", self.name, name, *keys)
 
     def end_episode(self, outcome: str) -> None:
-        """Ask the simulator to end the current episode after this tick (e.g. ``"goal"``)."""
+        """Ask the simulator to end the current episode (e.g. ``"goal"``).
+
+        The next tick is the episode's closing tick (see ``closing``); the episode ends after
+        it. A request during the closing tick itself is ignored.
+        """
         self.outcome = outcome
 
     def emit(self, kind: str, **payload: Any) -> None:

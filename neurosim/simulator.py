@@ -1,35 +1,42 @@
-"""The tick loop: schedule, episodes, seeding, NaN guard, recording and checkpoints.
+"""The simulator: runs the tick's operation list; episodes, recording and checkpoints.
 
-One tick (DESIGN §3):
+One tick is the list of operations of :mod:`neurosim.schedule` for its cycle position, built
+once by :func:`neurosim.build.build` and closed here by EndTick (docs/design.md §3): groups
+read their inputs and update, stimuli manipulate ``act``, the NaN guard and the event
+detectors run, due modules step, connections propagate and learn, due rows are recorded,
+and EndTick hands out the tick's events and ends an episode or times it out.
 
-1. groups due this tick integrate the previous tick's connection and module outputs;
-   stimuli then manipulate ``act``;
-2. modules due this tick read their input groups' ``act`` and write their output ports;
-3. every connection propagates this tick's source ``act`` (with delays) and learns;
-4. due states are recorded.
+Episodes end at a defined point: a module that calls ``ctx.end_episode(outcome)`` during
+tick t makes tick t + 1 the episode's closing tick. It runs all its phases, with
+``ctx.closing`` True, so every module sees what its groups carry from tick t; then the
+episode ends with ``end_tick = t + 1``. A timeout ends the episode at its limit tick, unless
+a closing tick is pending, which comes first.
 """
 
 from __future__ import annotations
 
-import math
 import pickle
 from collections.abc import Callable
 from pathlib import Path
+from types import TracebackType
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .build import Built, LinearBlock, schedule_cycle
+from .build import BoundModule, Built
 from .errors import ConfigError, SimulationError
 from .events import EdgeDetector
-from .ops import (
-    apply_stimulus,
-    integrate_batch,
-    propagate_connection,
-    propagate_linear,
-    read_inputs,
-)
+from .ops import Operation
+from .schedule import Schedule
 
-CHECKPOINT_VERSION = 2  # 2: one pool in the batched layout, one ring for all groups
+if TYPE_CHECKING:
+    from .record import Recorder
+
+# 3: the pending closing tick of an episode; 2: one pool in the batched layout, one ring
+CHECKPOINT_VERSION = 3
+READABLE_VERSIONS = (2, 3)  # a version 2 checkpoint has no closing tick pending
+
+EpisodeRow = tuple[int, int, int, str]
 
 
 class Simulator:
@@ -48,35 +55,29 @@ class Simulator:
     """
 
     def __init__(self, built: Built):
+        assert built.schedule is not None, "build() sets the schedule"
         self.built = built
         self.spec = built.spec
         self.tick = 0
         self.episode = 0
         self.episode_start = 0
-        self.episodes: list[tuple[int, int, int, str]] = []
-        self.recorder = None
+        self.episodes: list[EpisodeRow] = []
+        self.recorder: Recorder | None = None
         self._started = False
         # False after the last episode ended: a continued run (a restore with more episodes)
         # starts the next episode first, as _end_episode would have
         self._open = True
-        self.cycle = schedule_cycle(built)
-        self.group_ops = [integrate_batch(b) for b in built.batches]
-        due = [[b for b in built.batches if k % b.every == b.offset] for k in range(self.cycle)]
-        # one ReadInputs per cycle position: it runs every tick (it also clears the ring slot)
-        self.input_ops = [read_inputs(built, bs) for bs in due]
-        self.stim_ops = [apply_stimulus(built, i) for i in range(len(self.spec.stimuli))]
-        self.conn_ops = [propagate_linear(built, x) if isinstance(x, LinearBlock)
-                         else propagate_connection(built, x) for x in built.propagation]
-        by_batch = dict(zip(map(id, built.batches), self.group_ops, strict=True))
-        self._due_ops = [[self.input_ops[k]] + [by_batch[id(b)] for b in bs]
-                         for k, bs in enumerate(due)]
-        self._due_groups = [tuple(op.step for op in ops) for ops in self._due_ops]
-        self._due_modules = [
-            tuple(bm for bm in built.modules.values() if k % bm.every == bm.offset)
-            for k in range(self.cycle)]
-        self._stims = tuple(op.step for op in self.stim_ops)
-        self._conns = tuple(op.step for op in self.conn_ops)
-        self.detectors = [EdgeDetector(built, i) for i in range(len(self.spec.record.events))]
+        # the outcome of an episode whose closing tick is the next tick to run
+        self._closing: str | None = None
+        self._over = False  # set by EndTick when the last episode has ended
+        sched: Schedule = built.schedule
+        self.cycle = sched.cycle
+        self.detectors: list[EdgeDetector] = sched.detectors
+        self._modules: tuple[BoundModule, ...] = tuple(built.modules.values())
+        end = self._end_tick_op()
+        #: the tick's operations per cycle position, in run order: what run() executes and
+        #: schedule() returns
+        self.ops: list[list[Operation]] = [ops + [end] for ops in sched.ops]
         ep = self.spec.episodes
         self.episode_count = ep.count if ep else None
         self.timeout = ep.timeout if ep else None
@@ -84,20 +85,54 @@ class Simulator:
 
     # --- the schedule ----------------------------------------------------------------------
 
-    def schedule(self) -> list[tuple[int, list[str]]]:
-        """Return the resolved order of one cycle of the schedule: (tick, operation names)."""
-        rows = []
-        for k in range(self.cycle):
-            ops = [op.name for op in self._due_ops[k]]
-            ops += [op.name for op in self.stim_ops]
-            ops += [f"StepModule({bm.process}: {bm.module.type_name})"
-                    for bm in self._due_modules[k]]
-            ops += [op.name for op in self.conn_ops]
-            rec = self.spec.record
-            if k % rec.every == 0:
-                ops.append("Record")
-            rows.append((k, ops))
-        return rows
+    def schedule(self) -> list[tuple[int, list[Operation]]]:
+        """Return one cycle of the tick's operations: (cycle position, operations in order)."""
+        return list(enumerate(self.ops))
+
+    def _end_tick_op(self) -> Operation:
+        """EndTick: the tick's events out, then the closing tick, an episode's end or timeout."""
+        if not self._modules and not self.detectors and self.spec.episodes is None:
+            def step(t: int) -> None:
+                self.tick = t + 1
+            name = "EndTick"
+        else:
+            step = self._end_tick
+            name = "EndTick(events out; closing tick, episode end, timeout)"
+        return Operation(name, "end", step, frozenset({"events", "tick"}),
+                         frozenset({"tick"}))
+
+    def _end_tick(self, t: int) -> None:
+        self.tick = t + 1
+        for d in self.detectors:
+            if d.pending:
+                self._flush_detector(d)
+        for bm in self._modules:
+            if bm.ctx.events:
+                self._flush_events(bm)
+        if self._closing is not None:  # tick t was the closing tick: the episode ends now
+            outcome, self._closing = self._closing, None
+            for bm in self._modules:
+                bm.ctx.closing = False
+                bm.ctx.outcome = None  # a request made during the closing tick is moot
+            if self._end_episode(outcome):
+                self._over = True
+            return
+        outcome = None
+        for bm in self._modules:
+            if bm.ctx.outcome is not None:
+                outcome = outcome or bm.ctx.outcome
+                bm.ctx.outcome = None
+        if outcome is not None:
+            self._set_closing(outcome)
+        elif self.timeout is not None:
+            limit = self.first_timeout if self.episode == 0 else self.timeout
+            if self.tick - self.episode_start >= limit and self._end_episode("timeout"):
+                self._over = True
+
+    def _set_closing(self, outcome: str | None) -> None:
+        self._closing = outcome
+        for bm in self._modules:
+            bm.ctx.closing = outcome is not None
 
     # --- running ---------------------------------------------------------------------------
 
@@ -120,7 +155,7 @@ class Simulator:
             bm.ctx.tick, bm.ctx.episode = self.tick, self.episode
             bm.module.on_episode_start(self.episode)
 
-    def run(self, ticks: int | None = None, recorder=None,
+    def run(self, ticks: int | None = None, recorder: Recorder | None = None,
             progress: Callable[[int], None] | None = None) -> str:
         """Run ``ticks`` ticks (default: the system's run length), or until the episodes end.
 
@@ -140,75 +175,49 @@ class Simulator:
         """
         ticks = self.spec.run_ticks if ticks is None else ticks
         self.recorder = recorder
+        assert self.built.schedule is not None
+        self.built.schedule.sink = recorder.record if recorder is not None else None
         self._start()
-        built = self.built
-        pool = built.pool
-        due_groups, due_modules = self._due_groups, self._due_modules
-        stims, conns, cycle = self._stims, self._conns, self.cycle
-        rec_every = self.spec.record.every
-        record = recorder.record if recorder is not None else None
-        modules = tuple(built.modules.values())
-        detectors = tuple(self.detectors)
-        emit = recorder.event if recorder is not None else None
+        # the steps are taken from the list at every run, so a wrapped op.step is seen
+        steps = tuple(tuple(op.step for op in ops) for ops in self.ops)
+        cycle = self.cycle
         end = self.tick + ticks
         reported = self.tick
-        status = "done"
+        self._over = False
         # the NaN guard reports; numpy need not warn
         with np.errstate(all="ignore"), _at_tick(self):
             while self.tick < end:
                 t = self.tick
-                k = t % cycle
-                for f in due_groups[k]:
-                    f(t)
-                for f in stims:
-                    f(t)
-                if not math.isfinite(pool.sum()):
-                    self._raise_nonfinite(t)
-                for d in detectors:
-                    d.step(t, self.episode, emit)
-                for bm in due_modules[k]:
-                    bm.ctx.tick = t
-                    bm.module.step(bm.inputs, bm.outputs)
-                for f in conns:
-                    f(t)
-                if record is not None and t % rec_every == 0:
-                    record(t)
-                self.tick = t + 1
-                outcome = None
-                for bm in modules:
-                    if bm.ctx.events:
-                        self._flush_events(bm)
-                    if bm.ctx.outcome is not None:
-                        outcome = outcome or bm.ctx.outcome
-                        bm.ctx.outcome = None
-                if outcome is None and self.timeout is not None:
-                    limit = self.first_timeout if self.episode == 0 else self.timeout
-                    if self.tick - self.episode_start >= limit:
-                        outcome = "timeout"
-                if outcome is not None:
-                    if self._end_episode(outcome):
-                        status = "episodes"
-                        break
+                for step in steps[t % cycle]:
+                    step(t)
+                if self._over:
+                    break
                 if progress is not None and self.tick - reported >= 256:
                     progress(self.tick - reported)
                     reported = self.tick
         if progress is not None and self.tick > reported:
             progress(self.tick - reported)
-        return status
+        return "episodes" if self._over else "done"
 
     def finish(self) -> None:
         """Close the running episode (outcome ``"stopped"``) so the trace lists it."""
         if self.tick > self.episode_start:
             self._record_episode("stopped")
 
-    def _flush_events(self, bm) -> None:
+    def _flush_detector(self, d: EdgeDetector) -> None:
+        if self.recorder is not None:
+            for tick, kind, payload in d.pending:
+                self.recorder.event(tick, self.episode, kind, payload)
+        d.pending.clear()
+
+    def _flush_events(self, bm: BoundModule) -> None:
         if self.recorder is not None:
             for tick, episode, kind, payload in bm.ctx.events:
                 self.recorder.event(tick, episode, kind, payload)
         bm.ctx.events.clear()
 
     def _record_episode(self, outcome: str) -> None:
-        rows = {}
+        rows: dict[str, np.ndarray] = {}
         for bm in self.built.modules.values():
             for key, arr in (bm.module.on_episode_end(self.episode, outcome) or {}).items():
                 rows[f"modules/{bm.process}/{key}"] = arr
@@ -245,22 +254,9 @@ class Simulator:
                 for h in c.history.values():
                     h.fill(0.0)
 
-    def _raise_nonfinite(self, t: int) -> None:
-        for g in self.built.groups.values():
-            for name, arr in g.states.items():
-                bad = ~np.isfinite(arr)
-                if bad.any():
-                    cell = int(np.flatnonzero(bad)[0])
-                    raise SimulationError(
-                        f"non-finite value ({arr[cell]}) in group '{g.name}', state '{name}', "
-                        f"cell {cell}, at tick {t}")
-        # the sum overflowed although every value is finite: values beyond ~1e308/N
-        raise SimulationError(
-            f"state values overflow (sum of all states is not finite) at tick {t}")
-
     # --- checkpoints -----------------------------------------------------------------------
 
-    def state(self) -> dict:
+    def state(self) -> dict[str, Any]:
         """Return the complete dynamic state (arrays are copies)."""
         b = self.built
         return {
@@ -268,6 +264,7 @@ class Simulator:
             "system": self.spec.name,
             "tick": self.tick, "episode": self.episode, "episode_start": self.episode_start,
             "episodes": list(self.episodes), "started": self._started, "open": self._open,
+            "closing": self._closing,
             "layout": b.layout,
             "pool": b.pool.copy(),
             "rings": b.rings.copy(),
@@ -283,18 +280,19 @@ class Simulator:
             "detectors": [d.above for d in self.detectors],
         }
 
-    def set_state(self, st: dict) -> None:
+    def set_state(self, st: dict[str, Any]) -> None:
         """Restore what :meth:`state` returned, in place (the operations stay bound)."""
         b = self.built
         # the layout names every view of the pool: a checkpoint of another system, or of a
         # build with other batches (fuse=False), has the same pool size but not the same order
-        if (st.get("version") != CHECKPOINT_VERSION or st.get("layout") != b.layout
+        if (st.get("version") not in READABLE_VERSIONS or st.get("layout") != b.layout
                 or st["pool"].shape != b.pool.shape or st["rings"].shape != b.rings.shape):
             raise ConfigError("checkpoint does not match this system (different build)")
         self.tick, self.episode = st["tick"], st["episode"]
         self.episode_start, self.episodes = st["episode_start"], list(st["episodes"])
         self._started = st["started"]
         self._open = st.get("open", True)
+        self._set_closing(st.get("closing"))
         np.copyto(b.pool, st["pool"])
         np.copyto(b.rings, st["rings"])
         for n, s in st["group_rng"].items():
@@ -340,10 +338,11 @@ class _at_tick:
     def __init__(self, sim: Simulator):
         self.sim = sim
 
-    def __enter__(self):
+    def __enter__(self) -> _at_tick:
         return self
 
-    def __exit__(self, kind, exc, tb):
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> bool:
         if kind is SimulationError and "at tick" not in str(exc):
             raise SimulationError(f"{exc} at tick {self.sim.tick}") from None
         return False

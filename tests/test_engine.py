@@ -109,7 +109,8 @@ processes:
         sim.run(1)
         seen.append(float(sim.built.groups["c"].states["act"][0]))
     assert seen == [0, 1, 1, 1, 1, 1, 1]
-    assert [k for k, ops in sim.schedule() if any("IntegrateGroup(c)" in o for o in ops)] == [1]
+    due = [k for k, ops in sim.schedule() if any(o.name == "IntegrateGroup(c)" for o in ops)]
+    assert due == [1]
 
 
 EPI = """
@@ -128,8 +129,9 @@ def test_episodes_end_by_module_and_timeout_and_reset():
     sim = sim_of(EPI.replace("PERIOD", "5"))
     status = sim.run(100)
     assert status == "episodes"
-    assert [(e[1], e[2], e[3]) for e in sim.episodes] == [(0, 4, "goal"), (5, 9, "goal"),
-                                                          (10, 14, "goal")]
+    # the echo asks at ticks 4, 9, 14 (t + 1 divisible by 5): the next tick closes the episode
+    assert [(e[1], e[2], e[3]) for e in sim.episodes] == [(0, 5, "goal"), (6, 10, "goal"),
+                                                          (11, 15, "goal")]
     assert sim.built.modules["io"].module.started == [0, 1, 2]
     sim = sim_of(EPI.replace("PERIOD", "null"))
     sim.run(100)
@@ -142,12 +144,12 @@ def test_reset_episode_zeroes_marked_groups_only():
         "      keep: {shape: 1, neuron: {type: linear_threshold, persistence: 1.0}}\n"
         "connections:\n  - {source: a, target: b}\n  - {source: a, target: keep}\n")
     sim = sim_of(text)
-    sim.run(4)  # ticks 1-3: b integrates a (1) and the module's echo of a (1); keep only a
-    assert sim.built.groups["b"].states["vm"][0] == 6.0
-    assert sim.built.groups["keep"].states["vm"][0] == 3.0
-    sim.run(1)  # tick 4 ends the episode: b (reset: episode) is zeroed, keep is not
-    assert sim.built.groups["b"].states["vm"][0] == 0.0
+    sim.run(5)  # ticks 1-4: b integrates a (1) and the module's echo of a (1); keep only a
+    assert sim.built.groups["b"].states["vm"][0] == 8.0
     assert sim.built.groups["keep"].states["vm"][0] == 4.0
+    sim.run(1)  # tick 5 closes the episode: b (reset: episode) is zeroed, keep is not
+    assert sim.built.groups["b"].states["vm"][0] == 0.0
+    assert sim.built.groups["keep"].states["vm"][0] == 5.0
 
 
 def test_nan_stops_the_run_naming_group_state_tick():

@@ -98,7 +98,7 @@ def test_mixed_system_is_batched_and_fused():
     kinds = [type(x).__name__ for x in b.propagation]
     assert kinds.count("Connection") == 1
     assert all(x.fused for x in b.propagation if type(x).__name__ == "LinearBlock")
-    names = [op.name for op in Simulator(b).conn_ops]
+    names = [op.name for op in Simulator(b).ops[0] if op.phase == "connections"]
     assert names.index("PropagateConnection(g2_heb)") not in (0, len(names) - 1)
 
 
@@ -128,8 +128,9 @@ def test_fused_propagation_equals_unfused():
         for n, g in sim.built.groups.items():
             g.states["act"][:] = acts[n]
         for t in range(4):  # every slot of the ring gets written
-            for f in sim._conns:
-                f(t)
+            for op in sim.ops[0]:
+                if op.phase == "connections":
+                    op.step(t)
         rings.append({n: sim.built.rings[:, :, g.cells] for n, g in sim.built.groups.items()})
     assert any(r.any() for r in rings[0].values())
     for n in rings[0]:
@@ -156,7 +157,7 @@ def test_states_are_contiguous_views_of_the_pool():
 
 
 def test_schedule_lists_fused_operations():
-    ops = dict(sim_of(MIXED).schedule())
+    ops = {k: [op.name for op in due] for k, due in sim_of(MIXED).schedule()}
     assert "IntegrateGroups(linear_threshold: a, b, c, fed)" in ops[0]
     assert "IntegrateGroups(integrate_fire: g, h)" in ops[0]
     assert "IntegrateGroups(linear_threshold: d, e)" not in ops[0]

@@ -69,9 +69,11 @@ def breakdown(system: Path, ticks: int, tmp: Path) -> dict[str, float]:
     sim, rec = make(system, tmp / "timed.h5")
     acc = dict.fromkeys(["physics", "sensors", "module other", "groups", "connections",
                          "recording"], 0.0)
-    sim._due_groups = [tuple(_timed(f, acc, "groups") for f in fs) for fs in sim._due_groups]
-    sim._stims = tuple(_timed(f, acc, "groups") for f in sim._stims)
-    sim._conns = tuple(_timed(f, acc, "connections") for f in sim._conns)
+    share = {"inputs": "groups", "groups": "groups", "stimuli": "groups",
+             "connections": "connections"}
+    for op in {id(op): op for ops in sim.ops for op in ops}.values():  # each op once
+        if op.phase in share:
+            op.step = _timed(op.step, acc, share[op.phase])
     rec.record = _timed(rec.record, acc, "recording")
     for bm in sim.built.modules.values():
         m = bm.module

@@ -357,17 +357,14 @@ class Contextual(Module):
         self._heading_noise = 0.0
 
     def on_episode_end(self, index: int, outcome: str) -> dict[str, np.ndarray]:
-        """Stop any search; store a run that reached the goal; return r per identity channel.
+        """Stop any search; return r per identity channel, goal vectors and return times.
 
-        The arena ends a run on the tick it senses feeder contact, before the ``contact``
-        group can carry it here, so a goal run not yet stored is stored now from the last
-        tick's HDA and position.
+        A goal run is stored by :meth:`step` at the feeder-contact edge: the arena's goal
+        ends the episode after a closing tick, in which ``contact`` reaches this module.
         """
         if self.search.active:
             self.search.stop()
             self._emit_search_end("episode_end")
-        if outcome == "goal" and not self._stored:
-            self._store_run(*self._last)
         return {"reliability": self.reliability_row(),
                 "goal_vectors": self._row(self.memory.goal_vectors(), (2,)),
                 "t_ret": self._row(self.memory.t_ret)}

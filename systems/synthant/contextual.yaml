@@ -57,8 +57,8 @@ processes:
         hda_local: hda_local           # pi.yaml: B, displacement since the last encounter
         hda_global: hda_global         # pi.yaml: G, the PI position
         compass: compass               # world.yaml: heading
-        contact: contact               # world.yaml: [nest, feeder] (a goal run is also
-                                       # stored when the episode ends with "goal")
+        contact: contact               # world.yaml: [nest, feeder]; the feeder edge stores
+                                       # a goal run (it arrives in the closing tick)
         odour_on: chemo_on             # reactive.yaml: FEEDER_APPROACH pre-empts the search
       outputs:
         memory_target: memory_target

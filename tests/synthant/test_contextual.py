@@ -148,16 +148,20 @@ def test_one_encounter_per_on_period():
     assert len(d.events("encounter")) == 2
 
 
-def test_a_goal_run_is_stored_at_episode_end():
-    # the arena ends the run on the tick of feeder contact, before `contact` reaches the module
+def test_a_goal_run_is_stored_at_the_feeder_edge_not_at_episode_end():
+    # the closing tick carries feeder contact here; the episode's end stores nothing itself
     d = Driver()
     d.start()
     for _ in range(5):
         d.step((1.0, 0.0))
     d.mod.on_episode_end(0, "goal")
-    assert len(d.events("sequence")) == 1
-    assert len(d.mod.memory.ltm) == 1
-    d.mod.on_episode_end(0, "goal")  # at most once per run
+    assert d.events("sequence") == [] and len(d.mod.memory.ltm) == 0
+    d.start()
+    d.step((1.0, 0.0))
+    d.step((2.0, 1.0), feeder=True)
+    assert len(d.events("sequence")) == 1 and len(d.mod.memory.ltm) == 1
+    d.step((2.0, 1.0), feeder=True)  # once per run: only the contact edge stores
+    d.mod.on_episode_end(1, "goal")
     assert len(d.events("sequence")) == 1
 
 

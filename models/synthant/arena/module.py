@@ -228,7 +228,13 @@ class Arena(Module):
         return {"landmarks": {"landmark_ids": list(self.layout.names)}}
 
     def step(self, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
-        """Drive one tick (or follow the replay track), sense, and check for the feeder."""
+        """Drive one tick (or follow the replay track), sense, and check for the feeder.
+
+        On the episode's closing tick the robot holds still and the ports keep the last
+        tick's reading (the episode is over; the tick lets the circuit carry it).
+        """
+        if self.ctx.closing:
+            return
         if outputs is not self._last_outputs:
             self._bind(outputs)
         noise = self._noise_row()
