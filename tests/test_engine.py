@@ -1,4 +1,4 @@
-"""Tick semantics, delays, schedule, episodes, determinism and checkpoints (DESIGN §3)."""
+"""Tick semantics, delays, schedule, episodes, determinism and checkpoints (docs/design.md §3)."""
 
 import subprocess
 import sys
