@@ -110,11 +110,11 @@ class Simulator:
             if bm.ctx.events:
                 self._flush_events(bm)
         if self._closing is not None:  # tick t was the closing tick: the episode ends now
-            outcome, self._closing = self._closing, None
+            closed, self._closing = self._closing, None
             for bm in self._modules:
                 bm.ctx.closing = False
                 bm.ctx.outcome = None  # a request made during the closing tick is moot
-            if self._end_episode(outcome):
+            if self._end_episode(closed):
                 self._over = True
             return
         outcome = None
@@ -126,7 +126,8 @@ class Simulator:
             self._set_closing(outcome)
         elif self.timeout is not None:
             limit = self.first_timeout if self.episode == 0 else self.timeout
-            if self.tick - self.episode_start >= limit and self._end_episode("timeout"):
+            if (limit is not None and self.tick - self.episode_start >= limit
+                    and self._end_episode("timeout")):
                 self._over = True
 
     def _set_closing(self, outcome: str | None) -> None:
@@ -342,7 +343,6 @@ class _at_tick:
         return self
 
     def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> bool:
+                 tb: TracebackType | None) -> None:
         if kind is SimulationError and "at tick" not in str(exc):
             raise SimulationError(f"{exc} at tick {self.sim.tick}") from None
-        return False

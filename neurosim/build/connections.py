@@ -197,17 +197,21 @@ def _fused_blocks(n: int, conns: list[Connection]) -> list[LinearBlock]:
     """Return one block per delay over the linear connections ``conns`` (in name order)."""
     blocks = []
     for d in np.unique(np.concatenate([c.delay for c in conns])) if conns else ():
-        rows, cols, vals, names = [], [], [], []
+        row_parts: list[np.ndarray] = []
+        col_parts: list[np.ndarray] = []
+        val_parts: list[np.ndarray] = []
+        names: list[str] = []
         for c in conns:
             if not (c.delay == d).any():
                 continue
             m = _connection_matrix(c, int(d))
             r = np.repeat(np.arange(m.shape[0]), np.diff(m.indptr))
-            rows.append(r + c.kind * n + c.target.cells.start)
-            cols.append(m.indices + c.source.cells.start)
-            vals.append(m.data)
+            row_parts.append(r + c.kind * n + c.target.cells.start)
+            col_parts.append(m.indices + c.source.cells.start)
+            val_parts.append(m.data)
             names.append(c.name)
-        rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+        rows, cols = np.concatenate(row_parts), np.concatenate(col_parts)
+        vals = np.concatenate(val_parts)
         # A stable sort by row keeps, within a row, the connections in name order and each
         # connection's entries in its own CSR order; duplicates across connections are kept.
         # csr_matvec then adds exactly the terms the per-connection products would have added,

@@ -43,7 +43,7 @@ class Group:
     # its cells in the global order (of inputs, act, rings and modout)
     cells: slice = field(default_factory=lambda: slice(0, 0))
     module_inputs: list[np.ndarray] = field(default_factory=list)  # [0] is a view of modout
-    rng: np.random.Generator | None = None
+    rng: np.random.Generator = field(default_factory=np.random.default_rng)  # build: by name
 
     @property
     def size(self) -> int:
@@ -65,9 +65,7 @@ class Batch:
     @property
     def rng(self) -> np.random.Generator:
         """The stream passed to ``make_step``: the group's own (batches of several never draw)."""
-        rng = self.groups[0].rng
-        assert rng is not None  # every built group has its stream
-        return rng
+        return self.groups[0].rng
 
     @property
     def size(self) -> int:

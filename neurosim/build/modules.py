@@ -44,6 +44,7 @@ def build_modules(spec: SystemSpec, groups: dict[str, Group], modout: np.ndarray
         if m is None:
             continue
         comp = m._module
+        assert comp is not None  # the spec resolves every module's type
         ctx = ModuleContext(name=pname, dt=spec.dt, rng=stream(seed, "module", pname),
                             seed=seed)
         base = ("processes", pname, "module")

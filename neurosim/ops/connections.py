@@ -14,6 +14,7 @@ from .base import Operation, SpecPath, ring, synapses
 if TYPE_CHECKING:
     from ..build import Built
 
+_csr_matvec: Callable[..., None] | None
 try:  # y += A @ x without allocating; scipy's own kernel behind csr_matrix @ vector
     from scipy.sparse._sparsetools import csr_matvec as _csr_matvec
 except ImportError:  # pragma: no cover - very old or very new scipy
@@ -91,11 +92,11 @@ def propagate_connection(built: Built, c: Connection) -> Operation:
     reads = frozenset({f"{c.source.name}.act"}
                       | {f"{c.target.name}.{s}" for s in c.feedback.values()}
                       | {synapses(c.name, s) for s in c.states})
-    declared = {"reads": reads, "writes": frozenset(synapses(c.name, s) for s in c.states),
-                "updates": frozenset({ring(c.target.name)}),
-                "sources": (_connection_path(c),)}
+    writes = frozenset(synapses(c.name, s) for s in c.states)
+    updates = frozenset({ring(c.target.name)})
+    sources = (_connection_path(c),)
     if c.n == 0:
-        return Operation(name, "connections", lambda t: None, **declared)
+        return Operation(name, "connections", lambda t: None, reads, writes, updates, sources)
     rows = _ring_rows(built, c.kind * built.n_cells + c.target.cells.start, c.target.size)
     n = c.n
     x = np.zeros(n)
@@ -106,19 +107,20 @@ def propagate_connection(built: Built, c: Connection) -> Operation:
     post = c.post
     # y_s(t) = F_post(t - d_s): a ring of the bound post states, read per synapse at its delay
     max_d = int(c.delay.max())
-    fb_reads: list[tuple[np.ndarray, np.ndarray, np.ndarray | None,
-                         tuple[np.ndarray, np.ndarray] | None, np.ndarray | None]] = []
+    # each fills its own y[fb]: the order of the two kinds of reads does not matter
+    now: list[tuple[np.ndarray, np.ndarray]] = []  # (post state, y): no delay
+    past: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
     for fb, state in c.feedback.items():
         src = c.target.states[state]
         if max_d == 0:
-            fb_reads.append((src, y[fb], post, None, None))
+            now.append((src, y[fb]))
         else:
             hist = np.zeros((max_d + 1, c.target.size))
             c.history[fb] = hist  # reset and restored in place, so the flat view stays bound
             # flat index of (slot, post) for each residue of t, precomputed
             idx = np.stack([((r - c.delay) % (max_d + 1)) * c.target.size + post
                             for r in range(max_d + 1)])
-            fb_reads.append((src, y[fb], None, (hist, hist.reshape(-1)), idx))
+            past.append((src, y[fb], hist, hist.reshape(-1), idx))
     sums = []
     for d in np.unique(c.delay):
         sel = c.delay == d
@@ -126,20 +128,19 @@ def propagate_connection(built: Built, c: Connection) -> Operation:
                           shape=(c.target.size, n))
         sums.append((1 + int(d), _matvec_add(m)))
     all_sums = tuple(sums)
-    feedback = tuple(fb_reads)
+    undelayed, delayed = tuple(now), tuple(past)
+    depth_fb = max_d + 1
 
     def step(t: int) -> None:
         np.take(pre_act, pre, out=x)
-        for src, dst, idx0, hring, idx in feedback:
-            if hring is None:
-                np.take(src, idx0, out=dst)
-            else:
-                hist, flat = hring
-                r = t % len(idx)
-                hist[r] = src
-                np.take(flat, idx[r], out=dst)
+        for src, dst in undelayed:
+            np.take(src, post, out=dst)
+        for src, dst, hist, flat, idx in delayed:
+            r = t % depth_fb
+            hist[r] = src
+            np.take(flat, idx[r], out=dst)
         update()
         for lag, f in all_sums:
             f(out, rows[(t + lag) % depth])
 
-    return Operation(name, "connections", step, **declared)
+    return Operation(name, "connections", step, reads, writes, updates, sources)

@@ -71,7 +71,7 @@ def read_inputs(built: Built, due: Sequence[Batch]) -> Operation:
     boxes = [box for lo, hi in runs if (box := _box(recv, lo, hi)) is not None]
     copies = tuple((inputs[k, c], tuple(rings[s, k, c] for s in range(depth))) for k, c in boxes)
     whole = _box(recv, 0, built.n_cells)
-    clears = tuple(() if whole is None else (rings[(s, *whole)],) for s in range(depth))
+    clears = tuple(() if whole is None else (rings[s, whole[0], whole[1]],) for s in range(depth))
     groups = [g for b in due for g in b.groups]
     fed = [g for g in groups if g.module_inputs]
     adds: list[tuple[np.ndarray, np.ndarray]] = []
