@@ -10,8 +10,9 @@ updating the file is then a deliberate step::
 
 Commit the new file with the change that caused it, and say in the commit message why the
 trace changed. Generate it from a checkout whose code is all committed (e.g. ``git archive
-HEAD`` unpacked elsewhere): the file must reproduce the commit it lands in, not a working tree
-with someone's unfinished change.
+HEAD`` unpacked elsewhere and run there with ``PYTHONPATH=.:models``, so that its own code is
+imported rather than the installed tree's): the file must reproduce the commit it lands in,
+not a working tree with someone's unfinished change.
 
 The recipe: experiment (a), ``systems/experiments/landmark_stability.yaml`` (the whole ant with
 the contextual layer), cut to three runs with the feeder 1.2 m from the nest, seed 4, and the
