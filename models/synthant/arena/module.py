@@ -30,7 +30,7 @@ _NOISE_BLOCK = 256  # ticks of noise drawn per Generator call: one call costs as
 
 @MODULES.register("synthant.arena")
 class Arena(Module):
-    """The SyntheticAnt's robot, arena and sensors (see the module docstring for the ports).
+    """The SyntheticAnt's robot, arena and sensors (ports: see :mod:`synthant.arena`).
 
     Parameters
     ----------
