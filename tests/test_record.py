@@ -23,7 +23,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import neurosim.record as record_module
+import neurosim.record.stream as record_module
 from neurosim.errors import ConfigError, SimulationError
 from neurosim.record import EpisodeSeries, Recorder, Series
 from neurosim.trace import Trace
