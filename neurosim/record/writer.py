@@ -34,10 +34,6 @@ class _Block:
         self.episodes: list[_EpisodeRow] = []
         self.events: list[_EventRow] = []
 
-    @property
-    def nbytes(self) -> int:
-        return self.ticks.nbytes + sum(b.nbytes for b in self.data)
-
 
 class _BlockWriter:
     """Writes blocks with ``write``, in a thread of its own or in the caller.
