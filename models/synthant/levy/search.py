@@ -1,4 +1,8 @@
-"""The modified Lévy search of spec §3.1 as a per-tick state machine (:class:`LevySearch`)."""
+"""The modified Lévy search of spec §3.1 as a per-tick state machine (:class:`LevySearch`).
+
+One class over one state (anchor, windows, flight, con), which every step reads and writes, so
+it stays whole (some 450 lines); the flight-length law and the parameters are apart.
+"""
 
 from __future__ import annotations
 

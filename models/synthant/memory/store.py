@@ -1,7 +1,7 @@
 """The contextual memory: STM, LTM, reliability, recall with chaining, the answer (spec §1.5).
 
 One class over one state: its operations (events, the missing check, recall, paths, answer,
-checkpoints) all read and write the same tables, so it stays whole at about 440 lines; the
+checkpoints) all read and write the same tables, so it stays whole (some 450 lines); the
 stored records (:mod:`.records`) and the mixture of eqs. 1-10 (:mod:`.mixture`) are apart.
 """
 
