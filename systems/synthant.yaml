@@ -27,4 +27,4 @@ record:
     avoid_on: [act]
     chemo_on: [act]
   events:                   # one /events row per encounter onset, with the identity seen
-    - {group: encounter_id, kind: encounter, payload: [landmark_size]}
+    - {group: encounter_id, kind: encounter, payload: [encounter_size]}

@@ -18,7 +18,7 @@
 # handled by tools/reproduce_paper.py (synthant.paper.landmark_stability), which runs the
 # training in legs and moves the test phase with
 #   --set processes.arena.module.params.manipulations.0.from_run=N+1
-#   --set processes.contextual.module.params.route_noise.training_runs=N
+#   --set processes.route_noise.module.params.training_runs=N
 # Reported figures need >= 40 seeds (§10.3).
 neurosim: 1
 name: landmark_stability
@@ -40,10 +40,12 @@ processes:
           # test runs: before every run from run 11 on, L1..L9 to random free places
           - {from_run: 11, displace: [L1, L2, L3, L4, L5, L6, L7, L8, L9],
              min_shift: 0.5, clearance: 0.2}
+  route_noise:
+    module:
+      params: {training_runs: 10, training_sigma_deg: 50.0}
   contextual:
     module:
       params:
-        route_noise: {training_runs: 10, training_sigma_deg: 50.0}
         # the arena's default hues ((j + 1/2) 36 deg snapped to the 15 deg hue channels):
         # names for the recorded columns
         landmarks: {L1: 15, L2: 60, L3: 90, L4: 120, L5: 165, L6: 195, L7: 240, L8: 270,
@@ -71,4 +73,4 @@ record:
   # with the module's richer encounter events); the module adds its own
   # encounter / violation / missing / search / sequence events, the arena goal / manipulation
   events:
-    - {group: encounter_id, kind: adaptive_encounter, payload: [landmark_size]}
+    - {group: encounter_id, kind: adaptive_encounter, payload: [encounter_size]}

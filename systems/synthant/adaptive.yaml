@@ -11,38 +11,49 @@
 # landmark puts 0.15 % of its mass into the three channels around a neighbour's hue (3 %
 # around a neighbour's winning channel when the two winners are 2 channels apart). Hue noise
 # (3 deg per landmark per tick) is already in the camera; nothing here adds more.
-# Notation: m_k = sum_s cam(s, k), the mass of channel k; V_k = m_k + m_(k+1), a pair window;
-# W_k = m_(k-1) + m_k + m_(k+1), a three-channel window; channels wrap (23 | 0).
+# Notation: m_k = sum_s cam(s, k), the mass of channel k; W_k = m_(k-1) + m_k + m_(k+1), a
+# three-channel window (>= 99.9 % of a landmark's pixels at its winner); channels wrap (23 | 0).
 #
 # Outputs (names used by the rest of the model; channel groups are [1, 24], flat index =
 # hue channel k, centred at k * 15 deg of hue):
-#   identity       1 on the winning hue channel of each visible landmark, 0 elsewhere
-#   landmark_size  W_k where identity_k: that landmark's size in pixels (2 deg each), the
-#                  range code: rho = R / sin(size * 1 deg), R = 0.04 m
-#   encounter      1 while the nearest landmark is within r_det = 0.30 m, with hysteresis
-#   encounter_id   1 on the identity of the landmark of the current encounter
-#   bearing        [36, 1], sectors: pixels of the encountered landmark per 10-deg sector
-#                  (egocentric: sector 0 just clockwise of straight back, counter-clockwise
-#                  on, 17 | 18 straddle ahead, 27 is 90 deg left); 0 without an encounter
+#   identity           1 on the winning hue channel of each visible landmark, 0 elsewhere
+#   landmark_size      W_k where identity_k: that landmark's size in pixels (2 deg each), the
+#                      range code: rho = R / sin(size * 1 deg), R = 0.04 m
+#   encounter_channel  1 on the channel of each landmark within r_det = 0.30 m (hysteresis,
+#                      winner-take-all: one pass, one on-period, on one channel)
+#   encounter          1 while any landmark is encountered
+#   encounter_start    1 on the first tick of each encounter_channel on-period
+#   encounter_id       encounter_channel 3 ticks later: the identity of each encounter, on
+#                      the tick its latches hold the onset image
+#   encounter_size     latch: W_k of the onset image while encounter_id_k, else 0
+#   encounter_bearing  [36, 24] latch: the onset image's row k (sector profile of the
+#                      landmark, egocentric: sector 0 just clockwise of straight back,
+#                      counter-clockwise on, 17 | 18 straddle ahead, 27 is 90 deg left)
 #
-# Latency, in ticks after the camera group (which shows the pose of the previous tick):
-# encounter 2, encounter_id 3 (one after encounter), identity 3; the values of landmark_size
-# and bearing are 1 and 2 ticks old (their windows), gated by identity, resp. switched on
-# and off 3 ticks after encounter_id. A landmark that comes into view gets its identity
-# after 27 ticks (0.9 s, see landmark_settled) and keeps it while it stays in view.
+# Latency, in ticks after the camera group that shows an image (of the pose of the tick
+# before): near_on / near_hold 1, encounter_channel 2, encounter and encounter_start 3,
+# encounter_id with encounter_size and encounter_bearing 5, identity 3. A landmark that
+# comes into view gets its identity after 27 ticks (0.9 s, see landmark_settled) and keeps
+# it while it stays in view.
 #
 # Encounter geometry. A landmark of radius R = 0.04 m at centre distance d spans
 # w(d) = 2 asin(R / d) / 2 deg pixel widths, and a pixel counts if its centre ray hits, so the
 # count is floor(w) or ceil(w), depending on where the pixel grid falls:
-#   w(r_det = 0.30)  = 7.66 px -> on at >= 8 px:  d in (R/sin 8 deg, R/sin 7 deg] = (0.287, 0.328]
-#   w(r_det + 0.05)  = 6.56 px -> off at <= 6 px: d in (R/sin 7 deg, R/sin 6 deg] = (0.328, 0.383]
-# Counts are integers, so "reaches 7.66" is ">= 8" and "below 6.56" is "<= 6": thresholds
-# 7.5 (on) and 6.5 (hold) on the pair windows, halfway between the counts, which leaves room
-# for the pair's 3.1 % loss: 8 px give >= 7.75, 7 px lie in [6.78, 7.0] (hold, no onset),
-# 6 px give <= 6.0. At one distance the count varies by one pixel at most, so a count of 8
-# cannot follow a count of 6 while the robot moves away: one pass is one on-period, with or
-# without hue noise (the best pair of every hue holds >= 96.9 %). Pairs, not wider windows,
-# so that no window spans the peaks of two landmarks 2.4 channels apart.
+#   w(r_det = 0.30) = 7.66 px -> on at >= 8 px: d in (R/sin 8 deg, R/sin 7 deg] = (0.287, 0.328]
+#   off at <= 5 px: d in (R/sin 6 deg, R/sin 5 deg] = (0.383, 0.459], beyond r_det + 0.05
+# Counts are integers: thresholds 7.5 (on) and 5.5 (hold) on W_k, halfway between counts.
+# The hold ends only beyond r_det + 0.05 m (spec §1.1): with a hold at 7 px (off at 6 px, d
+# possibly 0.328 m) a robot lingering near r_det started the same landmark again and again.
+# The onset needs the on size on two images in a row, so that one image in which hue noise
+# (2 sigma, per landmark and tick) pushes a third of a near neighbour's mass into the window
+# starts nothing. A landmark met while another is still held is its own encounter (its own
+# channel, size and bearing), unless the two are <= 2 channels apart in hue.
+#
+# The latch. encounter_start gates the camera into size_sample / bearing_sample for one tick
+# (through connection delays, the image the onset was decided on), and the latches
+# (persistence 1, clipped at 0) keep the sample while the channel is on and empty when it
+# ends. encounter_id is encounter_channel delayed to the latches' tick, so the contextual
+# layer reads identity, size and bearing of one image on the encounter's first tick.
 #
 # Identity. hue_order compares neighbouring channels on leaky averages of their masses
 # (P_k = [mbar_k >= mbar_(k+1)], ~20 ticks), hue_peak marks the local maxima (L_k = P_k and
@@ -61,11 +72,12 @@
 # Binary gates are integrate_fire cells with threshold 0.5 (a condition "x >= c" is wired as
 # x - (c - 0.5) with a bias), so that they share one parameter set and run as one batch.
 #
-# Limits: landmarks < 2 channels (30 deg) apart in hue share a winner; two landmarks at the
-# hold size or nearer during one encounter are both marked in encounter_id; landmark_size is
-# W at the winner, >= 99.9 % of the pixel count, plus what a neighbour in hue leaks into the
-# window: 3 % of its size at 2 channels, up to a third for a tick when hue noise (2 sigma)
-# pushes it half a channel closer (the encounter's pairs do not see that leak).
+# Limits: landmarks < 2 channels (30 deg) apart in hue share a winner; two landmarks <= 2
+# channels apart in hue (arena A's neighbours in hue are 2 or 3 apart) are not encountered at
+# the same time: the second starts when the first has ended and 13 ticks passed;
+# landmark_size and encounter_size are W at the winner, >= 99.9 % of the pixel count, plus
+# what a neighbour in hue leaks into the window: 3 % of its size at 2 channels, up to a third
+# for a tick when hue noise (2 sigma) pushes it half a channel closer.
 
 processes:
   adaptive:
@@ -101,14 +113,14 @@ processes:
       near_on:
         shape: [1, 24]
         topology: {type: rect, wrap_y: true}
-        doc: "V_k >= 7.5, i.e. a landmark of >= 8 px (w(r_det) = 7.66): nearer than 0.287-0.328 m"
-        neuron: {type: integrate_fire, threshold: 0.5}    # V_k - 7 >= 0.5
+        doc: "W_k >= 7.5, i.e. a landmark of >= 8 px (w(r_det) = 7.66): nearer than 0.287-0.328 m"
+        neuron: {type: integrate_fire, threshold: 0.5}    # W_k - 7 >= 0.5
         reset: episode
       near_hold:
         shape: [1, 24]
         topology: {type: rect, wrap_y: true}
-        doc: "V_k >= 6.5, i.e. a landmark of >= 7 px (w(0.35) = 6.56): nearer than 0.328-0.383 m"
-        neuron: {type: integrate_fire, threshold: 0.5}    # V_k - 6 >= 0.5
+        doc: "W_k >= 5.5, i.e. a landmark of >= 6 px: nearer than 0.383-0.459 m (> r_det + 0.05)"
+        neuron: {type: integrate_fire, threshold: 0.5}    # W_k - 5 >= 0.5
         reset: episode
       hue_peak:
         shape: [1, 24]
@@ -127,32 +139,57 @@ processes:
         doc: "apparent size (pixels) of the landmark of each identity: W_k where identity_k"
         neuron: {type: linear_threshold}
         reset: episode
+      encounter_channel:
+        shape: [1, 24]
+        topology: {type: rect, wrap_y: true}
+        doc: "the hue channel of each landmark within r_det: starts on a winner, holds, blocks +-2"
+        neuron: {type: integrate_fire, threshold: 0.5}
+        reset: episode
+      encounter_refractory:
+        shape: [1, 24]
+        doc: "1 during and 13 ticks after an encounter on channel k: no restart near k"
+        # v <- min(1, 0.95 v + E_k) >= 0.5: 1 while on, then 0.95^n >= 0.5 for n <= 13
+        neuron: {type: integrate_fire, persistence: 0.95, clip: true, vm_min: 0.0, vm_max: 1.0,
+                 threshold: 0.5}
+        reset: episode
       encounter:
         shape: 1
-        doc: "1 while the nearest landmark is within r_det (on >= 8 px, off <= 6 px)"
+        doc: "1 while any landmark is encountered (any encounter_channel)"
+        neuron: {type: integrate_fire, threshold: 0.5}
+        reset: episode
+      encounter_start:
+        shape: [1, 24]
+        doc: "1 on the first tick of an encounter_channel on-period"
         neuron: {type: integrate_fire, threshold: 0.5}
         reset: episode
       encounter_id:
         shape: [1, 24]
-        topology: {type: rect, wrap_y: true}
-        doc: "identity of the current encounter: identity_k, encounter and near_hold near k"
+        doc: "identity of each current encounter: encounter_channel, 3 ticks on, with its latches"
         neuron: {type: integrate_fire, threshold: 0.5}
         reset: episode
-      bearing_gate:
+      size_sample:
         shape: [1, 24]
-        doc: "hue channels of the encountered landmark: within one channel of encounter_id"
-        neuron: {type: integrate_fire, threshold: 0.5}
+        doc: "W_k of the onset image on the start tick of channel k, else 0"
+        neuron: {type: linear_threshold}
         reset: episode
-      bearing_map:
+      encounter_size:
+        shape: [1, 24]
+        doc: "latch: the apparent size (pixels) at onset of the landmark met on channel k"
+        # v <- v + sample + 1000 encounter - 1000, clipped to [0, 1000]: takes the sample on
+        # the onset tick (v = 0 before), holds it, and empties when the encounter ends
+        neuron: {type: linear_threshold, persistence: 1.0, clip: true, vm_min: 0.0,
+                 vm_max: 1000.0}
+        reset: episode
+      bearing_sample:
         shape: [36, 24]
-        doc: "cam_colour restricted to the channels of bearing_gate"
+        doc: "cam_colour (sector s, channel k) of the onset image on the start tick of k, else 0"
         neuron: {type: linear_threshold}
         reset: episode
-      bearing:
-        shape: [36, 1]
-        topology: {type: rect, wrap_x: true}
-        doc: "egocentric sector profile (pixels per 10-deg sector) of the encountered landmark"
-        neuron: {type: linear_threshold}
+      encounter_bearing:
+        shape: [36, 24]
+        doc: "latch: the sector profile at onset of the landmark met on channel k (column k)"
+        neuron: {type: linear_threshold, persistence: 1.0, clip: true, vm_min: 0.0,
+                 vm_max: 1000.0}
         reset: episode
 
 connections:
@@ -197,29 +234,28 @@ connections:
   - {name: colour_size_hi, source: cam_colour, target: landmark_size,
      pattern: {type: mapped, source: {region: [1, 1, 36, 1]}, target: {region: [1, 24, 1, 1]}},
      arborization: {type: rect, width: 36, height: 1}}
-  # the pair windows V_k = m_k + m_(k+1) of the encounter: row k (36 x 1 field) and row k + 1
-  # (source rows 2..24 -> targets 1..23, and the wrapped row 1 -> target 24)
+  # the three-channel windows W_k of the onset and the hold (as colour_present)
   - {name: colour_near_on, source: cam_colour, target: near_on, pattern: mapped,
+     arborization: {type: rect, width: 36, height: 3}}
+  - {name: colour_near_on_lo, source: cam_colour, target: near_on,
+     pattern: {type: mapped, source: {region: [1, 24, 36, 1]}, target: {region: [1, 1, 1, 1]}},
      arborization: {type: rect, width: 36, height: 1}}
-  - {name: colour_near_on_next, source: cam_colour, target: near_on,
-     pattern: {type: mapped, source: {region: [1, 2, 36, 23]}, target: {region: [1, 1, 1, 23]}},
-     arborization: {type: rect, width: 36, height: 1}}
-  - {name: colour_near_on_wrap, source: cam_colour, target: near_on,
+  - {name: colour_near_on_hi, source: cam_colour, target: near_on,
      pattern: {type: mapped, source: {region: [1, 1, 36, 1]}, target: {region: [1, 24, 1, 1]}},
      arborization: {type: rect, width: 36, height: 1}}
   - {name: colour_near_hold, source: cam_colour, target: near_hold, pattern: mapped,
+     arborization: {type: rect, width: 36, height: 3}}
+  - {name: colour_near_hold_lo, source: cam_colour, target: near_hold,
+     pattern: {type: mapped, source: {region: [1, 24, 36, 1]}, target: {region: [1, 1, 1, 1]}},
      arborization: {type: rect, width: 36, height: 1}}
-  - {name: colour_near_hold_next, source: cam_colour, target: near_hold,
-     pattern: {type: mapped, source: {region: [1, 2, 36, 23]}, target: {region: [1, 1, 1, 23]}},
-     arborization: {type: rect, width: 36, height: 1}}
-  - {name: colour_near_hold_wrap, source: cam_colour, target: near_hold,
+  - {name: colour_near_hold_hi, source: cam_colour, target: near_hold,
      pattern: {type: mapped, source: {region: [1, 1, 36, 1]}, target: {region: [1, 24, 1, 1]}},
      arborization: {type: rect, width: 36, height: 1}}
-  # the encounter thresholds as biases: V - 7 >= 0.5 and V - 6 >= 0.5
+  # the thresholds as biases: W - 7 >= 0.5 and W - 5 >= 0.5
   - {name: bias_near_on, source: adaptive_bias, target: near_on, kind: inhibitory,
      synapse: {type: fixed, weight: 7.0}}
   - {name: bias_near_hold, source: adaptive_bias, target: near_hold, kind: inhibitory,
-     synapse: {type: fixed, weight: 6.0}}
+     synapse: {type: fixed, weight: 5.0}}
 
   # --- landmark_settled: 27 ticks of presence before a winner may start ------------------
   - {name: present_settles, source: landmark_present, target: landmark_settled,
@@ -278,53 +314,106 @@ connections:
   - {name: bias_size, source: adaptive_bias, target: landmark_size, kind: inhibitory,
      synapse: {type: fixed, weight: 200.0}}
 
-  # --- encounter: on if any pair is at the on size, held while any is at the hold size ---
-  # v = 30 n_on + n_hold + 25 (encounter - 1) >= 0.5, with n_on <= n_hold <= 24 the numbers
-  # of pairs whose mass reaches 7.5 / 6.5. Off: n_hold - 25 < 0.5 unless a pair is at the
-  # on size (then >= 30 - 25 = 5). On: 25 - 25 + n_hold >= 0.5 iff n_hold >= 1.
-  # The "any" takes the maximum over landmarks: one landmark of 8 px starts an encounter,
-  # several small ones never do.
-  - {name: on_to_encounter, source: near_on, target: encounter,
-     synapse: {type: fixed, weight: 30.0}}
-  - {name: hold_to_encounter, source: near_hold, target: encounter}
-  - {name: encounter_hold, source: encounter, target: encounter,
-     synapse: {type: fixed, weight: 25.0}}
-  - {name: bias_encounter, source: adaptive_bias, target: encounter, kind: inhibitory,
-     synapse: {type: fixed, weight: 25.0}}
-
-  # --- encounter_id: 4 identity_k + 4 encounter + near_hold_(k-1) + near_hold_k - 8 >= 0.5 -
-  # needs all three: the winner of a landmark at the hold size (pair (k-1, k) or (k, k+1))
-  # during an encounter. near_hold arrives one tick late to meet the encounter of its image.
-  - {name: identity_to_encounter_id, source: identity, target: encounter_id,
+  # --- encounter_channel: hysteresis and a winner-take-all over the hue channels ---------
+  #   v_k = 100 hold_k + 4 I_k + 2 on_k(t) + 2 on_k(t - 1) + 70 E_k
+  #         - 6 sum_(|j - k| <= 2) R_j - 6 sum_(0 < |j - k| <= 2) E_j - 107.5 >= 0.5
+  # with hold_k = near_hold_k (W_k >= 6.5), on_k = near_on_k (W_k >= 7.5) on this image and
+  # the one before, I_k the identity, R the refractory cells and E the cells
+  # themselves. Cases:
+  #   start:    hold, winner, on size on two images, nothing within 2 channels      108
+  #   no:       the on size on one image only (hue noise, or one lucky pixel)       106
+  #   no:       hold and the on size without the winner (a neighbour in hue)        104
+  #   blocked:  a start within 2 channels of an encounter, or 13 ticks after one    102
+  #   hold:     on, at the hold size, whatever the identity and the neighbours      >= 116
+  #   release:  below the hold size (<= 6 px)                                       <= 78
+  # A held cell ignores the identity and the neighbours, so one pass is one on-period on one
+  # channel: the identity's wobble to a neighbouring channel, or a neighbour in hue of a near
+  # landmark (hue noise of 2 sigma pushes a third of its mass one channel over, for one
+  # image), cannot start a second encounter while it lasts; nor, for 13 ticks (6.5 cm of
+  # travel; leaving r_det + 0.05 m and coming back takes >= 20), can a landmark that drops
+  # below the hold size for a few ticks behind another one. Landmarks >= 3 channels apart in
+  # hue are met independently.
+  - {name: hold_to_channel, source: near_hold, target: encounter_channel, pattern: one_to_one,
+     synapse: {type: fixed, weight: 100.0}}
+  - {name: identity_to_channel, source: identity, target: encounter_channel,
      pattern: one_to_one, synapse: {type: fixed, weight: 4.0}}
-  - {name: encounter_to_encounter_id, source: encounter, target: encounter_id,
-     synapse: {type: fixed, weight: 4.0}}
-  - {name: hold_to_encounter_id, source: near_hold, target: encounter_id, pattern: one_to_one,
-     delay: {type: uniform, value: 1}}
-  - {name: hold_prev_to_encounter_id, source: near_hold, target: encounter_id,
-     pattern: {type: mapped, source: {region: [1, 1, 1, 23]}, target: {region: [1, 2, 1, 23]}},
-     delay: {type: uniform, value: 1}}
-  - {name: hold_prev_to_encounter_id_wrap, source: near_hold, target: encounter_id,
-     pattern: {type: mapped, source: {region: [1, 24, 1, 1]}, target: {region: [1, 1, 1, 1]}},
-     delay: {type: uniform, value: 1}}
-  - {name: bias_encounter_id, source: adaptive_bias, target: encounter_id, kind: inhibitory,
-     synapse: {type: fixed, weight: 8.0}}
+  - {name: on_to_channel, source: near_on, target: encounter_channel, pattern: one_to_one,
+     synapse: {type: fixed, weight: 2.0}}
+  - {name: on_before_to_channel, source: near_on, target: encounter_channel,
+     pattern: one_to_one, synapse: {type: fixed, weight: 2.0}, delay: {type: uniform, value: 1}}
+  - {name: refractory_blocks, source: encounter_refractory, target: encounter_channel,
+     kind: inhibitory, pattern: one_to_one, synapse: {type: fixed, weight: 6.0},
+     arborization: {type: rect, width: 1, height: 5}}
+  - {name: channel_to_refractory, source: encounter_channel, target: encounter_refractory,
+     pattern: one_to_one}
+  - {name: channel_hold, source: encounter_channel, target: encounter_channel,
+     pattern: one_to_one, synapse: {type: fixed, weight: 70.0}}
+  - name: channel_blocks_neighbours     # the channels within two of an encounter
+    source: encounter_channel
+    target: encounter_channel
+    kind: inhibitory
+    synapse: {type: fixed, weight: 6.0}
+    pattern: one_to_one
+    arborization: {type: rect_window, inner_width: 1, inner_height: 1, outer_width: 1,
+                   outer_height: 5}
+  - {name: bias_channel, source: adaptive_bias, target: encounter_channel, kind: inhibitory,
+     synapse: {type: fixed, weight: 107.5}}
 
-  # --- bearing: the camera's sector profile over the encountered landmark's channels -----
-  # gate_j = [encounter_id within one channel of j]; map(s, j) = cam(s, j) + 200 gate_j - 200,
-  # rectified; bearing_s = sum_j map(s, j)
-  - {name: encounter_id_to_gate, source: encounter_id, target: bearing_gate,
-     pattern: one_to_one, arborization: {type: rect, width: 1, height: 3}}
-  - {name: colour_to_bearing_map, source: cam_colour, target: bearing_map, pattern: one_to_one}
-  - name: gate_to_bearing_map          # mapped 1x24 -> 36x24, mode all: gate j -> row j
-    source: bearing_gate
-    target: bearing_map
+  # --- encounter (any channel) and encounter_start (E_k(t) - E_k(t - 1) >= 0.5) ----------
+  - {name: channel_to_encounter, source: encounter_channel, target: encounter}
+  - {name: channel_to_start, source: encounter_channel, target: encounter_start,
+     pattern: one_to_one}
+  - {name: channel_was_on, source: encounter_channel, target: encounter_start, kind: inhibitory,
+     pattern: one_to_one, delay: {type: uniform, value: 1}}
+
+  # --- the latch: identity, size and bearing of the onset image, all on one tick ---------
+  # Ticks after the camera group shows image c: near_* c + 1, encounter_channel c + 2,
+  # encounter_start c + 3, the samples c + 4 (the camera through a delay of 3: image c), the
+  # latches and encounter_id c + 5 (encounter_channel through a delay of 2). So encounter_id
+  # rises on the same tick as encounter_size and encounter_bearing take the onset image, and
+  # all three end together, 3 ticks after encounter_channel.
+  - {name: channel_to_id, source: encounter_channel, target: encounter_id, pattern: one_to_one,
+     delay: {type: uniform, value: 2}}
+  # size_sample = (W_k + 200 start_k - 200)+ (200 exceeds any window: 180 pixels)
+  - {name: colour_size_sample, source: cam_colour, target: size_sample, pattern: mapped,
+     arborization: {type: rect, width: 36, height: 3}, delay: {type: uniform, value: 3}}
+  - {name: colour_size_sample_lo, source: cam_colour, target: size_sample,
+     pattern: {type: mapped, source: {region: [1, 24, 36, 1]}, target: {region: [1, 1, 1, 1]}},
+     arborization: {type: rect, width: 36, height: 1}, delay: {type: uniform, value: 3}}
+  - {name: colour_size_sample_hi, source: cam_colour, target: size_sample,
+     pattern: {type: mapped, source: {region: [1, 1, 36, 1]}, target: {region: [1, 24, 1, 1]}},
+     arborization: {type: rect, width: 36, height: 1}, delay: {type: uniform, value: 3}}
+  - {name: start_gates_size, source: encounter_start, target: size_sample, pattern: one_to_one,
+     synapse: {type: fixed, weight: 200.0}}
+  - {name: bias_size_sample, source: adaptive_bias, target: size_sample, kind: inhibitory,
+     synapse: {type: fixed, weight: 200.0}}
+  # bearing_sample(s, k) = (cam(s, k) + 200 start_k - 200)+: row k alone, because a landmark's
+  # hue noise is per landmark, so every channel's row is the same sector profile scaled by
+  # c_k(h); rows k +- 1 would add 3 % of a neighbour in hue
+  - {name: colour_bearing_sample, source: cam_colour, target: bearing_sample,
+     pattern: one_to_one, delay: {type: uniform, value: 3}}
+  - name: start_gates_bearing           # mapped 1x24 -> 36x24, mode all: start_k -> row k
+    source: encounter_start
+    target: bearing_sample
     synapse: {type: fixed, weight: 200.0}
     pattern: {type: mapped, mode: all}
-  - {name: bias_bearing_map, source: adaptive_bias, target: bearing_map, kind: inhibitory,
+  - {name: bias_bearing_sample, source: adaptive_bias, target: bearing_sample, kind: inhibitory,
      synapse: {type: fixed, weight: 200.0}}
-  - name: bearing_map_to_bearing       # column sums: the 1 x 24 field around (s, 12.5)
-    source: bearing_map
-    target: bearing
-    pattern: mapped
-    arborization: {type: rect, width: 1, height: 24}
+  # latch = sample + 1000 E_k (delay 2, as encounter_id) - 1000, clipped at 0
+  - {name: size_sample_to_latch, source: size_sample, target: encounter_size,
+     pattern: one_to_one}
+  - {name: channel_holds_size, source: encounter_channel, target: encounter_size,
+     pattern: one_to_one, synapse: {type: fixed, weight: 1000.0},
+     delay: {type: uniform, value: 2}}
+  - {name: bias_size_latch, source: adaptive_bias, target: encounter_size, kind: inhibitory,
+     synapse: {type: fixed, weight: 1000.0}}
+  - {name: bearing_sample_to_latch, source: bearing_sample, target: encounter_bearing,
+     pattern: one_to_one}
+  - name: channel_holds_bearing
+    source: encounter_channel
+    target: encounter_bearing
+    synapse: {type: fixed, weight: 1000.0}
+    pattern: {type: mapped, mode: all}
+    delay: {type: uniform, value: 2}
+  - {name: bias_bearing_latch, source: adaptive_bias, target: encounter_bearing,
+     kind: inhibitory, synapse: {type: fixed, weight: 1000.0}}

@@ -1,6 +1,6 @@
 # Contextual layer of the SyntheticAnt (spec §1.5, §1.6, §3): the synthant.contextual module
 # (STM/LTM of landmark segments, reliability by expectation reinforcement, memory answer,
-# Lévy search; models/synthant/contextual.py) and three steering circuits that turn its
+# Lévy search; models/synthant/contextual/) and three steering circuits that turn its
 # target vectors into motor turns, arbitrated by inhibition on top of reactive.yaml.
 #
 # The module writes three targets in the home_vec code of pi.yaml (h_j = D cos(phi_T - phi_j),
@@ -8,6 +8,9 @@
 #   memory_target / memory_on   MEMORY_GUIDED: the mode of the memory answer (eqs. 1-10)
 #   vector_target / vector_on   VECTOR_GUIDED: G_goal - position, the stored nest->feeder vector
 #   search_target / search_on   LEVY_SEARCH:   the current anchor of the modified Lévy walk
+# Route noise (spec §1.6, synthant.route_noise) turns the memory and vector targets on their way
+# to the steering: h'_j = cos n h_j - sin n h_(j+2) (h_(j+2) = D sin(phi_T - phi_j)), products
+# with the module's [cos n, sin n]; the search target is steered as it is.
 # Each target is steered to exactly as homing is in pi.yaml / reactive.yaml:
 #   X_target --> X_steer_left  (product, gated by compass_(j-2)): sum = 2 D sin(phi_T - theta)
 #            --> X_steer_right (product, gated by compass_(j+2)): sum = 2 D sin(theta - phi_T)
@@ -27,39 +30,37 @@
 # gate is open, so the arbitration weights are 10: a higher mode zeroes a lower one's turn
 # whatever its target. explore_turn is clipped to [0, 1], so 5 silences it (as in reactive).
 # Forward drive stays the reactive layer's (cruise -> motor forward, slowed by avoid_on).
+# The same priorities, as gates on the gates, make `behaviour`: one cell per mode, on when its
+# gate is on and no higher one is; the contextual module records it as /modules/contextual/mode.
 #
 # Timing: module outputs reach their groups one tick later; the products read target and
 # compass of the same tick, the turn cells one tick after that: 3 ticks (0.1 s) from a new
-# target to the wheels, the same latency as homing.
+# search target to the wheels, the same latency as homing, 4 for the turned memory and vector
+# targets.
 processes:
   contextual:
     module:
       type: synthant.contextual
       # spec §10 defaults (memory, search; see the module), with one choice among the spec's
       # options: the Lévy search loops (levy_mode: loop, §3.2: each excursion goes out l/2
-      # from the anchor and returns, Reynolds 2008 for Cataglyphis). With straight flights
-      # ("walk") the robot, which must turn before each flight, drifted off the anchor; in
-      # arena C the run-22 search then ran into the feeder's odour or its familiar landmarks
-      # within a median 11 s, and the rise at the manipulation (c1) held in 0 % of seeds 1-10
-      # and 80 % of seeds 41-50; looping keeps the search on its anchor, which then walks
-      # back towards the nest: c1 70 % and 90 %, c5 70 % and 90 % (10 seeds each). Over
-      # seeds 1-40 (docs/reproduction): c1 40 -> 75 %, c2 55 -> 83 %, c5 35 -> 75 %, b1 holds
-      # in the low-confidence case; the price is in (a), where the looping search meets
-      # fewer displaced landmarks: a2 (all nine unstable r < 0.3) 80 -> 65 %, a1 (L10 the
-      # only highest) 88 -> 75 %. `--set processes.contextual.module.params.search.levy_mode=walk`
+      # from the anchor and returns, Reynolds 2008 for Cataglyphis), so that the search stays
+      # on its anchor, which walks back towards the nest. What it costs and gains, measured:
+      # docs/reproduction/notes.md. `--set processes.contextual.module.params.search.levy_mode=walk`
       # gives the straight flights back.
       params:
         search: {levy_mode: loop}
       inputs:
-        encounter_id: encounter_id     # adaptive.yaml: identity of the current encounter
-        landmark_size: landmark_size   # range code of that landmark
-        bearing_map: bearing_map       # egocentric sector profile per hue channel
+        encounter_id: encounter_id     # adaptive.yaml: identity channel of each encounter
+        encounter_size: encounter_size # its apparent size at onset (range code)
+        encounter_bearing: encounter_bearing  # its egocentric sector profile at onset
         hda_local: hda_local           # pi.yaml: B, displacement since the last encounter
         hda_global: hda_global         # pi.yaml: G, the PI position
-        compass: compass               # world.yaml: heading
         contact: contact               # world.yaml: [nest, feeder]; the feeder edge stores
                                        # a goal run (it arrives in the closing tick)
         odour_on: chemo_on             # reactive.yaml: FEEDER_APPROACH pre-empts the search
+        behaviour: behaviour           # below: the winning gate, recorded as `mode`
+        onset_compass: onset_compass   # below: heading and position of the image that
+        onset_hda_global: onset_hda_global  # an encounter edge of this tick latched
       outputs:
         memory_target: memory_target
         memory_on: memory_on
@@ -115,26 +116,42 @@ processes:
         neuron: {type: linear_threshold}
 
       # --- steering: memory ----------------------------------------------------------------
+      memory_turned_cos:
+        shape: [8, 1]
+        doc: "memory_target_j * cos n: the route-noise turn, first term"
+        neuron: {type: synthant.product}
+      memory_turned_sin:
+        shape: [8, 1]
+        doc: "memory_target_(j+2) * sin n: the route-noise turn, second term (subtracted)"
+        neuron: {type: synthant.product}
       memory_steer_left:
         shape: [8, 1]
-        doc: "memory_target_j * compass_(j-2): sums to 2 D sin(phi_T - theta), the left drive"
+        doc: "(turned memory target)_j * compass_(j-2): sums to 2 D sin(phi_T + n - theta)"
         neuron: {type: synthant.product}
       memory_steer_right:
         shape: [8, 1]
-        doc: "memory_target_j * compass_(j+2): sums to 2 D sin(theta - phi_T), the right drive"
+        doc: "(turned memory target)_j * compass_(j+2): sums to 2 D sin(theta - phi_T - n)"
         neuron: {type: synthant.product}
       memory_turn:
         shape: [2, 1]
         doc: "[left, right] towards the memory target, gated: (drive + 100 memory_on - 100)+"
         neuron: {type: linear_threshold}
       # --- steering: vector ----------------------------------------------------------------
+      vector_turned_cos:
+        shape: [8, 1]
+        doc: "vector_target_j * cos n: the route-noise turn, first term"
+        neuron: {type: synthant.product}
+      vector_turned_sin:
+        shape: [8, 1]
+        doc: "vector_target_(j+2) * sin n: the route-noise turn, second term (subtracted)"
+        neuron: {type: synthant.product}
       vector_steer_left:
         shape: [8, 1]
-        doc: "vector_target_j * compass_(j-2): the left drive towards the stored feeder"
+        doc: "(turned vector target)_j * compass_(j-2): the left drive towards the stored feeder"
         neuron: {type: synthant.product}
       vector_steer_right:
         shape: [8, 1]
-        doc: "vector_target_j * compass_(j+2): the right drive towards the stored feeder"
+        doc: "(turned vector target)_j * compass_(j+2): the right drive towards the feeder"
         neuron: {type: synthant.product}
       vector_turn:
         shape: [2, 1]
@@ -153,13 +170,62 @@ processes:
         shape: [2, 1]
         doc: "[left, right] towards the search target, gated: (drive + 100 search_on - 100)+"
         neuron: {type: linear_threshold}
+      # --- the pose of an encounter's onset image ------------------------------------------
+      # encounter_id rises 5 ticks after the camera group shows the onset image (adaptive.yaml);
+      # that image, the compass of the same tick and hda_global one tick later show one pose.
+      # Delayed copies bring that pose to the module with the edge, so p_obs combines range and
+      # bearing with the heading and position they were seen from (a turn at 2 rad/s moves the
+      # heading by 19 deg in 5 ticks).
+      onset_compass:
+        shape: [8, 1]
+        doc: "compass of 5 ticks ago: the heading of the image behind this tick's encounter edges"
+        neuron: {type: linear_threshold}
+        reset: episode
+      onset_hda_global:
+        shape: [8, 1]
+        doc: "hda_global of 4 ticks ago: the position of that image"
+        neuron: {type: linear_threshold}
+        reset: episode
+      # --- the arbitration's outcome ---------------------------------------------------------
+      behaviour:
+        shape: [6, 1]
+        doc: "winning gate, one-hot: [avoid, feeder approach, search, memory, vector, explore]"
+        # cell m: gate_m - 2 sum(higher gates) >= 0.5 (explore: the constant cruise as gate)
+        neuron: {type: integrate_fire, threshold: 0.5}
+        reset: episode
+  route_noise:
+    module:
+      type: synthant.route_noise     # OU noise on the commanded heading (spec §1.6)
+      outputs: {heading_noise: heading_noise}
+    groups:
+      heading_noise:
+        shape: [2, 1]
+        doc: "[cos n, sin n] of the route noise n (signed: threshold -1e9)"
+        neuron: {type: linear_threshold, threshold: -1.0e9}
 
 connections:
+  # the onset pose: a connection of delay d reaches its target d + 1 ticks later
+  - {name: compass_to_onset, source: compass, target: onset_compass, pattern: one_to_one,
+     delay: {type: uniform, value: 4}}
+  - {name: position_to_onset, source: hda_global, target: onset_hda_global, pattern: one_to_one,
+     delay: {type: uniform, value: 3}}
+
   # ======================================================================================
   # memory: target -> compass-gated products -> gated turn -> motor
   # ======================================================================================
-  - {name: memory_to_left, source: memory_target, target: memory_steer_left, pattern: one_to_one}
-  - {name: memory_to_right, source: memory_target, target: memory_steer_right, pattern: one_to_one}
+  - {name: memory_to_cos, source: memory_target, target: memory_turned_cos, pattern: one_to_one}
+  - {name: noise_cos_to_memory, source: heading_noise, target: memory_turned_cos,
+     kind: modulatory, pattern: {type: foreach, source: {points: [[1, 1]]}, target: all}}
+  - {name: noise_sin_to_memory, source: heading_noise, target: memory_turned_sin,
+     kind: modulatory, pattern: {type: foreach, source: {points: [[2, 1]]}, target: all}}
+  - {name: memory_turned_left, source: memory_turned_cos, target: memory_steer_left,
+     pattern: one_to_one}
+  - {name: memory_turned_left_sin, source: memory_turned_sin, target: memory_steer_left,
+     kind: inhibitory, pattern: one_to_one}
+  - {name: memory_turned_right, source: memory_turned_cos, target: memory_steer_right,
+     pattern: one_to_one}
+  - {name: memory_turned_right_sin, source: memory_turned_sin, target: memory_steer_right,
+     kind: inhibitory, pattern: one_to_one}
   # the compass gates the products shifted by a quarter turn (2 cells), as in pi.yaml:
   # left_j <- compass_(j-2), right_j <- compass_(j+2)  (post x pre)
   - name: memory_compass_left
@@ -188,6 +254,9 @@ connections:
       - [0, 0, 0, 0, 0, 0, 0, 1]
       - [1, 0, 0, 0, 0, 0, 0, 0]
       - [0, 1, 0, 0, 0, 0, 0, 0]
+  # memory_target_(j+2) -> memory_turned_sin_j (post x pre: row j has its 1 in column j + 2)
+  - {name: memory_to_sin, source: memory_target, target: memory_turned_sin,
+     weights: *compass_plus_2}
   # the 8 products of each side sum into one turn cell
   - {name: memory_left_sum, source: memory_steer_left, target: memory_turn,
      pattern: {type: foreach, source: all, target: {points: [[1, 1]]}}}
@@ -203,8 +272,21 @@ connections:
   # ======================================================================================
   # vector: the same circuit on G_goal - position
   # ======================================================================================
-  - {name: vector_to_left, source: vector_target, target: vector_steer_left, pattern: one_to_one}
-  - {name: vector_to_right, source: vector_target, target: vector_steer_right, pattern: one_to_one}
+  - {name: vector_to_cos, source: vector_target, target: vector_turned_cos, pattern: one_to_one}
+  - {name: vector_to_sin, source: vector_target, target: vector_turned_sin,
+     weights: *compass_plus_2}
+  - {name: noise_cos_to_vector, source: heading_noise, target: vector_turned_cos,
+     kind: modulatory, pattern: {type: foreach, source: {points: [[1, 1]]}, target: all}}
+  - {name: noise_sin_to_vector, source: heading_noise, target: vector_turned_sin,
+     kind: modulatory, pattern: {type: foreach, source: {points: [[2, 1]]}, target: all}}
+  - {name: vector_turned_left, source: vector_turned_cos, target: vector_steer_left,
+     pattern: one_to_one}
+  - {name: vector_turned_left_sin, source: vector_turned_sin, target: vector_steer_left,
+     kind: inhibitory, pattern: one_to_one}
+  - {name: vector_turned_right, source: vector_turned_cos, target: vector_steer_right,
+     pattern: one_to_one}
+  - {name: vector_turned_right_sin, source: vector_turned_sin, target: vector_steer_right,
+     kind: inhibitory, pattern: one_to_one}
   - {name: vector_compass_left, source: compass, target: vector_steer_left, kind: modulatory,
      weights: *compass_minus_2}
   - {name: vector_compass_right, source: compass, target: vector_steer_right, kind: modulatory,
@@ -270,3 +352,30 @@ connections:
      synapse: {type: fixed, weight: 5.0}}
   - {name: vector_over_explore, source: vector_on, target: explore_turn, kind: inhibitory,
      synapse: {type: fixed, weight: 5.0}}
+
+  # ======================================================================================
+  # behaviour: the same priorities as gates of the gates (post x pre weights, column = the
+  # one gate cell; rows [avoid, feeder approach, search, memory, vector, explore])
+  # ======================================================================================
+  - {name: avoid_wins, source: avoid_on, target: behaviour,
+     weights: [[1.0], [0.0], [0.0], [0.0], [0.0], [0.0]]}
+  - {name: avoid_over_lower, source: avoid_on, target: behaviour, kind: inhibitory,
+     weights: [[0.0], [2.0], [2.0], [2.0], [2.0], [2.0]]}
+  - {name: chemo_wins, source: chemo_on, target: behaviour,
+     weights: [[0.0], [1.0], [0.0], [0.0], [0.0], [0.0]]}
+  - {name: chemo_over_lower, source: chemo_on, target: behaviour, kind: inhibitory,
+     weights: [[0.0], [0.0], [2.0], [2.0], [2.0], [2.0]]}
+  - {name: search_wins, source: search_on, target: behaviour,
+     weights: [[0.0], [0.0], [1.0], [0.0], [0.0], [0.0]]}
+  - {name: search_over_lower, source: search_on, target: behaviour, kind: inhibitory,
+     weights: [[0.0], [0.0], [0.0], [2.0], [2.0], [2.0]]}
+  - {name: memory_wins, source: memory_on, target: behaviour,
+     weights: [[0.0], [0.0], [0.0], [1.0], [0.0], [0.0]]}
+  - {name: memory_over_lower, source: memory_on, target: behaviour, kind: inhibitory,
+     weights: [[0.0], [0.0], [0.0], [0.0], [2.0], [2.0]]}
+  - {name: vector_wins, source: vector_on, target: behaviour,
+     weights: [[0.0], [0.0], [0.0], [0.0], [1.0], [0.0]]}
+  - {name: vector_over_lower, source: vector_on, target: behaviour, kind: inhibitory,
+     weights: [[0.0], [0.0], [0.0], [0.0], [0.0], [2.0]]}
+  - {name: explore_by_default, source: cruise, target: behaviour,
+     weights: [[0.0], [0.0], [0.0], [0.0], [0.0], [1.0]]}

@@ -20,7 +20,7 @@ processes:
         reset: episode
       encounter_onset:
         shape: 1
-        doc: "1 on the first tick of an encounter: encounter(t) - encounter(t - 1)"
+        doc: "> 0 on the tick the contextual layer reads an encounter edge (encounter_start + 2)"
         neuron: {type: linear_threshold}
       home_vec:
         shape: [8, 1]
@@ -38,8 +38,10 @@ processes:
 connections:
   - {name: integrate_global, source: odometry_code, target: hda_global, pattern: one_to_one}
   - {name: integrate_local, source: odometry_code, target: hda_local, pattern: one_to_one}
-  - {name: onset_on, source: encounter, target: encounter_onset}
-  - {name: onset_off, source: encounter, target: encounter_onset, kind: inhibitory,
+  # the start of every encounter (adaptive.yaml, one cell per hue channel), delayed so that
+  # hda_local empties on the tick after encounter_id rises: the contextual module reads B
+  # on that edge, and the step of the reset tick is kept in the next B
+  - {name: onset_on, source: encounter_start, target: encounter_onset,
      delay: {type: uniform, value: 1}}
   - {name: local_reset, source: encounter_onset, target: hda_local, kind: modulatory}
   # h_j = a_(j+4) - (1/8) sum_i a_i: post x pre, rows j, columns i

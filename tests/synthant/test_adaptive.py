@@ -3,7 +3,8 @@
 The circuit is run on ``world.yaml`` + ``adaptive.yaml`` in an explicit arena, with the robot
 replaying a straight track past a landmark, so the perception is exactly known. Time
 indexing: arrays hold the states after tick t; the camera groups at tick t show the image of
-the pose after tick t - 1, and the encounter cell is two ticks behind the camera group.
+the pose after tick t - 1; encounter_channel is two ticks behind the camera group, encounter
+three, encounter_id and its latches five.
 """
 
 import json
@@ -29,8 +30,9 @@ R = 0.04                 # landmark radius (m)
 KAPPA, K, SECTORS = 100.0, 24, 36
 DEG = math.pi / 180
 D_ON = (R / math.sin(8 * DEG), R / math.sin(7 * DEG))    # 8 px first seen:  (0.287, 0.328]
-D_OFF = (R / math.sin(7 * DEG), R / math.sin(6 * DEG))   # 6 px first seen:  (0.328, 0.383]
-LAG = 3                  # the encounter cell vs the pose whose image it reacts to (ticks)
+D_OFF = (R / math.sin(6 * DEG), R / math.sin(5 * DEG))   # 5 px first seen:  (0.383, 0.459]
+LAG = 3                  # encounter_channel vs the pose whose image it reacts to (ticks)
+ID_LAG = 5               # encounter_id and its latches vs the camera group of their image
 STEP = 0.15 * DT         # 5 mm per tick
 SETTLE = 40              # ticks after which every landmark in view has its identity
 
@@ -142,7 +144,8 @@ def test_arena_port_is_the_function_of_its_own_image():
 
 # --------------------------------------------------------------------------- the circuit
 
-OUT = ("cam_landmark", "identity", "landmark_size", "encounter", "encounter_id", "bearing")
+OUT = ("cam_landmark", "identity", "landmark_size", "encounter", "encounter_channel",
+       "encounter_id", "encounter_size", "encounter_bearing")
 
 
 def straight_track(path, y=1.35, x0=0.3, x1=2.7):
@@ -188,10 +191,12 @@ def simulate(tmp_path, landmarks, noise=0.0, seed=1, episodes=1, x1=2.7):
     return out
 
 
-def hysteresis(counts, on=8, off=6):
-    state, out = 0, []
+def hysteresis(counts, on=8, off=5):
+    """On after two images of >= ``on`` pixels, off at an image of <= ``off``."""
+    state, out, before = 0, [], 0
     for c in counts:
-        state = 1 if c >= on else (0 if c <= off else state)
+        state = 1 if (c >= on and before >= on) else (0 if c <= off else state)
+        before = c
         out.append(state)
     return np.array(out)
 
@@ -222,31 +227,30 @@ def distance(rec, p=LM):
 
 def test_encounter_turns_on_at_r_det_and_off_beyond_r_det_plus_5cm(one_pass):
     rec = one_pass
-    enc = rec["encounter"][:, 0]
+    chan = rec["encounter_channel"]
     count = rec["cam_landmark"].sum(axis=1)
     d = distance(rec)
-    assert len(periods(enc)) == 1
-    (t_on, t_off), = periods(enc)
-    # exactly the hysteresis on the pixel count (on >= 8 px, off <= 6 px), 2 ticks later
-    np.testing.assert_array_equal(enc[2:], hysteresis(count)[:-2])
-    # the image that switches it was taken LAG ticks earlier, inside the geometric bands
+    assert not np.delete(chan, 6, axis=1).any()       # only the landmark's channel
+    (t_on, t_off), = periods(chan[:, 6])
+    # exactly the hysteresis on the pixel count (on: >= 8 px on two images, off: <= 5 px),
+    # 2 ticks later; the encounter cell (any channel) one tick after that
+    np.testing.assert_array_equal(chan[2:, 6], hysteresis(count)[:-2])
+    np.testing.assert_array_equal(rec["encounter"][1:, 0], chan[:-1, 6])
+    # the image that switches it was taken LAG ticks earlier, inside the geometric bands: on
+    # at r_det (one pixel of quantisation), off beyond r_det + 0.05 (spec §1.1)
     d_on, d_off = d[t_on - LAG], d[t_off - LAG]
     assert D_ON[0] < d_on <= D_ON[1]
     assert D_OFF[0] < d_off <= D_OFF[1]
-    # the cell itself: on below r_det + a pixel, off beyond r_det + 0.05 - a pixel, each
-    # within the 3-tick latency (15 mm)
-    assert D_ON[0] - LAG * STEP < d[t_on] < D_ON[1]
-    assert D_OFF[0] < d[t_off] <= D_OFF[1] + LAG * STEP + 1e-9
-    assert (round(d_on, 3), round(d[t_on], 3), round(d_off, 3), round(d[t_off], 3)) == (
-        0.318, 0.305, 0.340, 0.353)
-    assert enc[d > D_OFF[1] + LAG * STEP].sum() == 0
-    assert enc[d < D_ON[0] - LAG * STEP].all()
+    assert (round(d_on, 3), round(d_off, 3)) == (0.300, 0.413)
+    assert chan[d > D_OFF[1] + LAG * STEP, 6].sum() == 0
+    assert chan[d < D_ON[0] - LAG * STEP, 6].all()
 
 
 def test_one_encounter_per_pass_with_hue_noise(one_pass, noisy_passes):
     for rec in noisy_passes:
         enc = rec["encounter"][:, 0]
         assert periods(enc) == periods(one_pass["encounter"][:, 0])  # the count has no noise
+        assert not np.delete(rec["encounter_channel"], 6, axis=1).any()
 
 
 def test_identity_one_stable_winner_at_the_landmarks_hue(one_pass, noisy_passes):
@@ -278,30 +282,47 @@ def test_landmark_size_is_the_pixel_count_and_codes_the_range(one_pass):
 
 def test_encounter_id_names_the_passed_landmark(one_pass, noisy_passes):
     for rec in (one_pass, *noisy_passes):
-        eid, enc = rec["encounter_id"], rec["encounter"][:, 0]
-        # one tick after the encounter cell, on channel 6 only
-        np.testing.assert_array_equal(eid[1:, 6], enc[:-1])
+        eid, chan = rec["encounter_id"], rec["encounter_channel"]
+        # three ticks after encounter_channel, on channel 6 only
+        np.testing.assert_array_equal(eid[3:, 6], chan[:-3, 6])
         assert not np.delete(eid, 6, axis=1).any()
 
 
-def test_bearing_is_the_encountered_landmarks_sector_profile(one_pass):
-    rec = one_pass
-    bearing, enc = rec["bearing"], rec["encounter"][:, 0]
-    count = rec["cam_landmark"].sum(axis=1)
-    (t_on, t_off), = periods(enc)
-    assert not bearing[:t_on + 4].any() and not bearing[t_off + 4:].any()
-    checked = 0
-    for t in range(t_on + 4, t_off + 1):
-        b = bearing[t]
-        # bearing(t) is the image of tick t - 2 (pose t - 3), over channels 5..7
-        assert b.sum() == pytest.approx(W3C * count[t - 2], rel=1e-9)
-        x, y, th = rec["pose"][t - 3]
+def test_latches_hold_the_onset_image_for_the_encounter(one_pass, noisy_passes):
+    for rec in (one_pass, *noisy_passes):
+        eid = rec["encounter_id"][:, 6]
+        size = rec["encounter_size"]
+        bearing = rec["encounter_bearing"].reshape(-1, K, SECTORS)   # [t, channel, sector]
+        count = rec["cam_landmark"].sum(axis=1)
+        (t_on, t_off), = periods(eid)
+        # nothing outside the encounter, and only the encountered channel within it
+        for arr in (size, bearing):
+            assert not arr[:t_on].any() and not arr[t_off:].any()
+        assert not np.delete(size, 6, axis=1).any() and not np.delete(bearing, 6, axis=1).any()
+        # from the edge on, one value for the whole encounter: the onset image, ID_LAG ticks
+        # before the edge (pose one tick before that)
+        t_img = t_on - ID_LAG
+        assert (size[t_on:t_off, 6] == size[t_on, 6]).all()
+        assert (bearing[t_on:t_off, 6] == bearing[t_on, 6]).all()
+        assert size[t_on, 6] == pytest.approx(W3C * count[t_img], rel=1e-3)
+        assert count[t_img] == 8
+        b = bearing[t_on, 6]
+        x, y, th = rec["pose"][t_img - 1]
         beta = math.atan2(LM[1] - y, LM[0] - x) - th
         centres = (np.arange(SECTORS) + 0.5) * 10 * DEG - math.pi
         mean = math.atan2(b @ np.sin(centres), b @ np.cos(centres))
         assert abs(S.wrap_angle(mean - beta)) < 5 * DEG
-        checked += 1
-    assert checked > 100
+
+
+def test_a_near_neighbour_in_hue_starts_no_second_encounter(tmp_path):
+    # 90 deg (channel 6) passed at 0.15 m and 120 deg (channel 8, arena A's spacing of
+    # winners two channels apart) at 0.45 m: with hue noise the near landmark's mass reaches
+    # channel 7 and the window of 8 now and then, but 8 is never encountered
+    for seed in (1, 2):
+        rec = simulate(tmp_path, [(LM, 90.0), ((1.5, 1.8), 120.0)], noise=3.0, seed=seed)
+        assert (rec["identity"][SETTLE:, [6, 8]] == 1).all()
+        np.testing.assert_array_equal(np.flatnonzero(rec["encounter_id"].any(axis=0)), [6])
+        assert len(periods(rec["encounter_id"][:, 6])) == 1
 
 
 def test_two_landmarks_of_distant_hues_keep_two_winners(tmp_path):
@@ -366,5 +387,6 @@ def test_no_encounter_carried_into_the_next_run(tmp_path):
     enc = rec["encounter"][:, 0]
     assert enc[first][-1] == 1
     assert periods(enc[second]) == periods(enc[first])  # the same pass, from its tick 0
-    for name in ("encounter_id", "identity", "bearing", "landmark_size"):
+    for name in ("encounter_id", "identity", "encounter_size", "encounter_bearing",
+                 "landmark_size"):
         assert not rec[name][second][:20].any()

@@ -1,24 +1,33 @@
-"""The ``synthant.contextual`` module: encounters, memory target, search, trace, checkpoints."""
+"""The ``synthant.contextual`` module: encounters, memory target, search, trace, checkpoints;
+and ``synthant.route_noise``."""
 
 import math
 import pickle
+from types import MappingProxyType
 
 import numpy as np
 import pytest
-from synthant.contextual import Contextual, ContextualParams
+from synthant.arena import Arena, ArenaParams
+from synthant.contextual import (
+    BEHAVIOURS,
+    Contextual,
+    ContextualParams,
+    RouteNoise,
+    RouteNoiseParams,
+)
 from synthant.memory import MemoryParams
 from synthant.popcode import decode_angle, decode_vector, vector_code
 
 import neurosim
 from neurosim.build import build
-from neurosim.errors import BuildError
+from neurosim.errors import BuildError, ConfigError, SimulationError
 from neurosim.modules import ModuleContext
 from neurosim.simulator import Simulator
 
 DT = 1 / 30
 N = 8
 NC, NS = 24, 36
-D = 3.0 * math.sqrt(2.0)
+D = 3.0 * math.sqrt(2.0)   # arena A's diagonal, from the arena's geometry
 R = 0.04
 LM = 3  # identity channel of the test landmark
 
@@ -48,14 +57,19 @@ def bearing_for(beta_deg):
     return b
 
 
+def arena_peer():
+    """A default arena (A: 3 x 3 m, R = 0.04 m, 2 deg pixels, r_det 0.30 m) to read facts from."""
+    return Arena(ArenaParams(), ModuleContext(name="arena", dt=DT, rng=np.random.default_rng(0)))
+
+
 class Driver:
     """Steps the module with hand-made inputs, one tick per call."""
 
     def __init__(self, seed=0, **params):
-        params.setdefault("route_noise", {"sigma_deg": 0.0})  # exact targets unless asked
         self.ctx = ModuleContext(name="contextual", dt=DT, rng=np.random.default_rng(seed),
                                  seed=seed)
         self.mod = Contextual(ContextualParams(**params), self.ctx)
+        self.ctx.peers = MappingProxyType({"arena": arena_peer(), "contextual": self.mod})
         self.out = {k: np.zeros(p.size) for k, p in self.mod.outputs.items()}
         self.mod.init(self.out)
         self.episode = -1
@@ -69,8 +83,10 @@ class Driver:
         return self.mod.on_episode_end(self.episode, outcome)
 
     def step(self, pos=(0.0, 0.0), heading=0.0, ident=None, rho=None, beta_deg=None,
-             feeder=False, odour=False, local=(0.0, 0.0), also=()):
-        """One tick; ``also``: more (ident, rho, beta_deg) seen at the same time."""
+             feeder=False, odour=False, local=(0.0, 0.0), also=(), seen_from=None,
+             behaviour="explore"):
+        """One tick; ``also``: more (ident, rho, beta_deg) latched at the same time;
+        ``seen_from``: (position, heading) of the onset image (default: this tick's)."""
         enc = np.zeros(NC)
         size = np.zeros(NC)
         bearing = np.zeros((NC, NS))
@@ -80,10 +96,15 @@ class Driver:
                 size[k] = size_for(rh)
             if be is not None:
                 bearing[k] = bearing_for(be)
-        inputs = {"encounter_id": enc, "landmark_size": size,
-                  "bearing_map": bearing.ravel(),
+        onset_pos, onset_heading = seen_from if seen_from is not None else (pos, heading)
+        gate = np.zeros(len(BEHAVIOURS))
+        gate[BEHAVIOURS.index(behaviour)] = 1.0
+        inputs = {"encounter_id": enc, "encounter_size": size,
+                  "encounter_bearing": bearing.ravel(),
+                  "onset_hda_global": hda_for(onset_pos),
+                  "onset_compass": compass_for(onset_heading), "behaviour": gate,
                   "hda_local": hda_for(local, 1.0), "hda_global": hda_for(pos),
-                  "compass": compass_for(heading), "contact": np.array([0.0, float(feeder)]),
+                  "contact": np.array([0.0, float(feeder)]),
                   "odour_on": np.array([float(odour)])}
         self.mod.step(inputs, self.out)
         self.ctx.tick += 1
@@ -129,22 +150,15 @@ def test_p_obs_is_the_geometry():
     np.testing.assert_allclose(d.mod.memory.stm[-1].G, pos, atol=1e-9)
 
 
-def test_one_encounter_per_on_period():
+def test_every_rising_edge_is_one_encounter():
+    # the circuit holds one on-period per pass (adaptive.yaml): the module re-arms nothing
     d = Driver()
     d.start()
     for _ in range(20):
         d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0)
     assert len(d.events("encounter")) == 1
-    # a flicker of the identity (off for fewer than rearm_ticks) is the same pass
     d.step((1.0, 0.0))
-    for _ in range(3):
-        d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0)
-    assert len(d.events("encounter")) == 1
-    # off for rearm_ticks: the next on-period is a new encounter
-    for _ in range(d.mod.params.rearm_ticks):
-        d.step((1.0, 0.0))
-    for _ in range(3):
-        d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0)
+    d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0)
     assert len(d.events("encounter")) == 2
 
 
@@ -165,15 +179,17 @@ def test_a_goal_run_is_stored_at_the_feeder_edge_not_at_episode_end():
     assert len(d.events("sequence")) == 1
 
 
-def test_encounter_waits_for_its_bearing_with_edge_snapshots():
+def test_encounter_is_taken_on_its_edge_from_the_onset_pose():
     d = Driver()
     d.start()
-    d.step((1.0, 0.0), 0.0, LM, local=(0.4, 0.1))  # edge: no bearing nor size yet
-    d.step((1.05, 0.0), 0.0, LM, local=(0.0, 0.0))  # the network reset hda_local
-    assert d.events("encounter") == []
-    d.step((1.1, 0.0), 0.0, LM, 0.3, 0.0, local=(0.0, 0.0))
+    # the latches hold the onset image, seen from (0.95, 0) heading 90 deg; this tick the
+    # robot is at (1, 0) heading 0: p_obs uses the pose the image was seen from, B and G
+    # are this tick's
+    d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0, local=(0.4, 0.1),
+           seen_from=((0.95, 0.0), math.pi / 2))
     (ev,) = d.events("encounter")
-    assert [ev["x"], ev["y"]] == pytest.approx([1.4, 0.0])  # pose of the geometry tick
+    assert [ev["x"], ev["y"]] == pytest.approx([0.95, 0.3])
+    assert ev["range"] == pytest.approx(0.3) and ev["bearing"] == pytest.approx(0.0, abs=1e-9)
     seg = d.mod.memory.stm[-1]
     np.testing.assert_allclose(decode_vector(seg.B), [0.4, 0.1], atol=1e-12)
     np.testing.assert_allclose(seg.G, [1.0, 0.0], atol=1e-12)
@@ -187,34 +203,48 @@ def test_two_landmarks_in_range_at_once_are_two_encounters_with_their_own_bearin
         d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0)
     for _ in range(5):  # still in range while the other one comes up on the left
         d.step((1.0, 0.0), 0.0, LM, 0.3, 0.0, also=[(other, 0.3, 90.0)])
-    for j in (1, 2):  # flickers one and two channels away are not new encounters
-        d.step((1.0, 0.0), 0.0, LM + j, 0.3, 0.0, also=[(other, 0.3, 90.0)])
     evs = d.events("encounter")
     assert [e["id"] for e in evs] == [LM, other]
     assert [evs[0]["x"], evs[0]["y"]] == pytest.approx([1.3, 0.0], abs=1e-6)
     assert [evs[1]["x"], evs[1]["y"]] == pytest.approx([1.0, 0.3], abs=1e-6)
 
 
-def test_encounter_without_geometry_is_only_a_glimpse():
-    d = Driver(geometry_wait=2)
-    d.start()
-    for _ in range(4):
-        d.step((1.0, 0.0), 0.0, LM)
-    assert d.events("encounter") == [] and d.events("glimpse") == [
-        {"id": LM, "label": "hue_045", "range": None}]
-    assert d.mod.memory.r == {} and len(d.mod.memory.stm) == 0
-    d.step((1.0, 0.0))  # a flicker: on for one tick, off before the geometry arrived
-    d.step((1.0, 0.0), 0.0, LM)
-    d.step((1.0, 0.0))
-    assert len(d.events("glimpse")) == 1  # rearm: still the same on-period for the module
-
-
-def test_an_identity_out_of_range_is_only_a_glimpse():
+def test_an_edge_without_its_latched_geometry_is_an_error():
     d = Driver()
     d.start()
-    d.step((1.0, 0.0), 0.0, LM, 1.2, 0.0)  # a flicker onto a channel of a landmark 1.2 m away
-    (g,) = d.events("glimpse")
-    assert g["range"] == pytest.approx(1.2, rel=0.02) and d.events("encounter") == []
+    with pytest.raises(SimulationError, match="latched size"):
+        d.step((1.0, 0.0), 0.0, LM)
+
+
+def test_the_arena_geometry_is_read_not_configured():
+    # arena C: diagonal hypot(3, 1.2), so a 0.5 m displacement is d = 0.5 / 3.23
+    d = Driver()
+    c = Arena(ArenaParams(arena={"kind": "C"}),
+              ModuleContext(name="arena", dt=DT, rng=np.random.default_rng(0)))
+    e = Contextual(ContextualParams(), ModuleContext(name="contextual", dt=DT,
+                                                     rng=np.random.default_rng(0)))
+    e.ctx.peers = MappingProxyType({"world": c})
+    assert e.memory_params.diagonal == pytest.approx(math.hypot(3.0, 1.2))
+    assert d.mod.memory_params.diagonal == pytest.approx(D)
+    assert e.grid.psi[-1] == pytest.approx(math.hypot(3.0, 1.2))
+    with pytest.raises(ValueError, match="come.*from the arena"):
+        ContextualParams(memory={"diagonal": 5.0})
+    lonely = Contextual(ContextualParams(), ModuleContext(name="contextual", dt=DT,
+                                                          rng=np.random.default_rng(0)))
+    with pytest.raises(ConfigError, match="synthant.arena"):
+        lonely.init({})
+
+
+def test_mode_records_the_circuits_winning_gate():
+    d = Driver()
+    d.start()
+    codes = {}
+    for b in BEHAVIOURS:
+        d.step((0.0, 0.0), behaviour=b)
+        codes[b] = d.mod.recordables()["mode"][0]
+    assert codes == {"avoid": 5.0, "feeder_approach": 4.0, "search": 3.0, "memory": 2.0,
+                     "vector": 1.0, "explore": 0.0}
+    assert d.mod.trace_attrs()["mode_codes"] == codes
 
 
 def test_memory_target_points_to_the_stored_goal():
@@ -237,7 +267,6 @@ def test_memory_target_points_to_the_stored_goal():
     a, k = np.unravel_index(np.argmax(ans), ans.shape)
     assert abs(a * 10.0 - math.degrees(math.atan2(0.7, 1.0))) <= 10.0
     assert abs(d.mod.grid.psi[k] - math.hypot(1.0, 0.7)) <= d.mod.grid.psi[1]
-    assert d.mod.recordables()["mode"][0] == 2.0
 
 
 def test_moved_landmark_is_a_violation_and_starts_a_search():
@@ -259,7 +288,6 @@ def test_moved_landmark_is_a_violation_and_starts_a_search():
     assert np.linalg.norm(dec(out["search_target"])) == pytest.approx(0.5)
     assert out["confidence"][0] == pytest.approx(ev["r_after"])
     assert d.events("search_anchor")[0]["cause"] == "start"
-    assert d.mod.recordables()["mode"][0] == 3.0
     out = d.step((1.0, 0.0), math.pi / 2, odour=True)  # odour pre-empts it
     assert out["search_on"][0] == 0.0
     assert d.events("search")[-1] == pytest.approx(
@@ -343,32 +371,41 @@ def _trajectory(d, ticks):
     return np.array(rows)
 
 
-def test_route_noise_is_an_ou_process_on_the_commanded_heading():
+def test_route_noise_is_an_ou_process_published_as_cos_and_sin():
     tau, sigma = 3.0, 20.0
-    d = Driver(route_noise={"sigma_deg": sigma, "tau": tau, "training_sigma_deg": 50.0,
-                            "training_runs": 1})
-    d.first_run()
-    assert d.mod._sigma == pytest.approx(math.radians(50.0))  # run 1: a training run
-    d.start()
-    assert d.mod._sigma == pytest.approx(math.radians(sigma))
-    n = []
-    for _ in range(30000):
-        out = d.step((0.0, 0.0))
-        n.append(d.mod._heading_noise)
-        # the vector target (2, 1) turned by n, its length kept
-        v = dec(out["vector_target"])
-        assert np.linalg.norm(v) == pytest.approx(math.sqrt(5.0), rel=1e-9)
-        assert math.atan2(v[1], v[0]) == pytest.approx(math.atan2(1, 2) + n[-1], abs=1e-9)
-    n = np.array(n[1000:])
-    # stationary s.d. sigma; lag-1 autocorrelation e^(-dt/tau); 27000 correlated samples
-    # (~ 300 independent ones) give the s.d. to ~ 5 %
-    assert np.std(n) == pytest.approx(math.radians(sigma), rel=0.15)
-    rho = np.corrcoef(n[:-1], n[1:])[0, 1]
-    assert rho == pytest.approx(math.exp(-DT / tau), abs=2e-3)
+    ctx = ModuleContext(name="route_noise", dt=DT, rng=np.random.default_rng(0), seed=4)
+    m = RouteNoise(RouteNoiseParams(sigma_deg=sigma, tau=tau, training_sigma_deg=50.0,
+                                    training_runs=1), ctx)
+    out = {"heading_noise": np.zeros(2)}
+    m.init(out)
+    assert out["heading_noise"].tolist() == [1.0, 0.0]
+    runs = []
+    for episode in (0, 1):
+        m.on_episode_start(episode)
+        n = []
+        for _ in range(30000):
+            m.step({}, out)
+            n.append(m.recordables()["heading_noise"][0])
+            assert out["heading_noise"] == pytest.approx([math.cos(n[-1]), math.sin(n[-1])])
+        runs.append(np.array(n[1000:]))
+    # stationary s.d. sigma (50 deg in the training run); lag-1 autocorrelation e^(-dt/tau);
+    # 29000 correlated samples (~ 300 independent ones) give the s.d. to ~ 5 %
+    for n, s in zip(runs, (50.0, sigma), strict=True):
+        assert np.std(n) == pytest.approx(math.radians(s), rel=0.15)
+        assert np.corrcoef(n[:-1], n[1:])[0, 1] == pytest.approx(math.exp(-DT / tau), abs=2e-3)
+    # a checkpoint continues bit-identically
+    snap = pickle.dumps(m.get_state())
+    ref = [m.step({}, out) or out["heading_noise"].copy() for _ in range(300)]
+    m2 = RouteNoise(m.params, ModuleContext(name="route_noise", dt=DT,
+                                            rng=np.random.default_rng(1), seed=5))
+    m2.set_state(pickle.loads(snap))
+    out2 = {"heading_noise": np.zeros(2)}
+    got = [m2.step({}, out2) or out2["heading_noise"].copy() for _ in range(300)]
+    np.testing.assert_array_equal(got, ref)
 
 
 def test_checkpoint_continues_bit_identically():
-    d = Driver(memory=MemoryParams(**{"lambda": 8.0}), route_noise={"sigma_deg": 10.0})
+    d = Driver(memory=MemoryParams(**{"lambda": 8.0}))
     d.first_run()
     d.start()
     d.step((1.0, 0.5), math.pi / 2, LM, 0.3, 0.0)
@@ -379,7 +416,7 @@ def test_checkpoint_continues_bit_identically():
     out_snap = {k: v.copy() for k, v in d.out.items()}
     tick = d.ctx.tick
     ref = _trajectory(d, 300)
-    e = Driver(seed=99, memory=MemoryParams(**{"lambda": 8.0}), route_noise={"sigma_deg": 10.0})
+    e = Driver(seed=99, memory=MemoryParams(**{"lambda": 8.0}))
     e.episode, e.ctx.episode, e.ctx.tick = 1, 1, tick
     e.mod.set_state(pickle.loads(snap))
     e.out = out_snap
@@ -415,13 +452,16 @@ name: contextual_test
 dt: {dt!r}
 plugins: [synthant]
 processes:
+  arena:
+    module: {{type: synthant.arena}}
   test:
     module:
       type: synthant.contextual
       params: {{memory: {{lambda: 2.0}}, search: {{eps: 0.6}}}}
-      inputs: {{encounter_id: encounter_id, landmark_size: landmark_size,
-               bearing_map: bearing_map,
-               hda_local: hda_local, hda_global: hda_global, compass: compass,
+      inputs: {{encounter_id: encounter_id, encounter_size: encounter_size,
+               encounter_bearing: encounter_bearing, onset_compass: compass,
+               onset_hda_global: hda_global, behaviour: behaviour,
+               hda_local: hda_local, hda_global: hda_global,
                contact: contact, odour_on: chemo_on}}
       outputs: {{memory_target: memory_target, memory_on: memory_on,
                 vector_target: vector_target, vector_on: vector_on,
@@ -429,8 +469,9 @@ processes:
                 confidence: confidence, answer: answer}}
     groups:
       encounter_id: {{shape: [1, 24]}}
-      landmark_size: {{shape: [1, 24]}}
-      bearing_map: {{shape: [{sectors}, 24]}}
+      encounter_size: {{shape: [1, 24]}}
+      encounter_bearing: {{shape: [{sectors}, 24]}}
+      behaviour: {{shape: [6, 1]}}
       hda_local: {{shape: [8, 1]}}
       hda_global: {{shape: [8, 1]}}
       compass: {{shape: [8, 1]}}

@@ -67,4 +67,9 @@ def test_encounters_are_events_with_an_identity(ant_trace):
         ev = tr.events("encounter")
         assert ev, "the ant passed no landmark"
         for e in ev:
-            assert len(e["payload"]["encounter_id"]["cells"]) >= 1
+            cells = e["payload"]["encounter_id"]["cells"]
+            assert len(cells) >= 1
+            # the latched onset size arrives on the edge: >= 8 px (>= 7.5 in the window)
+            size = dict(zip(e["payload"]["encounter_size"]["cells"],
+                            e["payload"]["encounter_size"]["values"], strict=True))
+            assert all(size.get(k, 0.0) >= 7.5 for k in cells), e
