@@ -13,11 +13,10 @@ if TYPE_CHECKING:
 def step_module(bm: BoundModule) -> Operation:
     """StepModule: a due module reads its input groups' ``act`` and writes its output ports."""
     module, ctx, inputs, outputs = bm.module, bm.ctx, bm.inputs, bm.outputs
-    run = module.step
 
     def step(t: int) -> None:
         ctx.tick = t
-        run(inputs, outputs)
+        module.step(inputs, outputs)  # looked up per call: a wrapped step (a profiler) is seen
 
     own = f"module({bm.process})"
     return Operation(f"StepModule({bm.process}: {module.type_name})", "modules", step,
