@@ -189,7 +189,7 @@ def test_trajectory_episode_selection_and_time_colour(ant):
 
 
 def test_trajectory_with_many_episodes_uses_a_colour_bar(tmp_path, monkeypatch):
-    import synthant.plots as SP
+    import synthant.plots.trajectory as SP
 
     monkeypatch.setattr(SP, "MAX_LEGEND", 2)
     fig = P.figure(write_trace(tmp_path / "many.h5"), "trajectory")

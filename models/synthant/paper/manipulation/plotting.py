@@ -73,7 +73,7 @@ def figure8(rec: dict, path: Path) -> Path:
 
     from neurosim.trace import Trace
 
-    from ...plots import ArenaGeometry, _draw_arena, density_grid, episode_paths
+    from ...plots import ArenaGeometry, density_grid, draw_arena, episode_paths
 
     R, S, last = rec["remove_run"], rec["restore_run"], rec["runs"]
     chosen = [R - 1, R, S, last]
@@ -96,7 +96,7 @@ def figure8(rec: dict, path: Path) -> Path:
         im = ax.imshow(mass.T, origin="lower", extent=(xe[0], xe[-1], ye[0], ye[-1]),
                        cmap="magma", interpolation="nearest", zorder=1)
         landmarks = lms[run - 1] if lms is not None and run - 1 < len(lms) else None
-        _draw_arena(ax, geom, landmarks, on_image=True)
+        draw_arena(ax, geom, landmarks, on_image=True)
         trt = at_run(rec, "trt", run)
         ax.set_title(f"run {run}: TRT {trt:.1f} s, {rec['outcomes'][run - 1]}", fontsize="small")
         fig.colorbar(im, ax=ax, label="share per bin", shrink=0.85, pad=0.02)
