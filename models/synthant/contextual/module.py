@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from functools import cached_property
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -35,6 +35,8 @@ class Contextual(Module):
     """
 
     Params = ContextualParams
+    params: ContextualParams
+    memory: ContextualMemory
 
     def __init__(self, params: ContextualParams, ctx: ModuleContext):
         super().__init__(params, ctx)
@@ -109,7 +111,7 @@ class Contextual(Module):
 
     def _reset_run(self) -> None:
         """Per-run state: edges and targets."""
-        self._was_on = np.zeros(self.params.channels, dtype=bool)
+        self._was_on: np.ndarray = np.zeros(self.params.channels, dtype=np.bool_)
         self._prev_feeder = False
         self._stored = False  # this run's sequence is in the LTM
         self._target: np.ndarray | None = None  # V* of the last recall
@@ -237,9 +239,10 @@ class Contextual(Module):
 
         if not odour:
             for miss in self.memory.check_missing(pos, tick, perceived=np.flatnonzero(on)):
+                p_exp = np.asarray(miss.expected, dtype=float)
                 self.ctx.emit("missing", id=miss.identity, label=self.labels[miss.identity],
                               r_before=miss.r_before, r_after=miss.r_after,
-                              x=float(miss.expected[0]), y=float(miss.expected[1]))
+                              x=float(p_exp[0]), y=float(p_exp[1]))
                 searching = self.search.active
                 if self._start_search(miss.identity, "missing", miss.r_after, pos):
                     started_now = True
@@ -299,11 +302,13 @@ class Contextual(Module):
     def _maybe_search(self, k: int, res: EncounterResult, pos: np.ndarray) -> bool:
         if res.low_confidence:
             return self._start_search(k, "low_confidence", res.r_after, pos)
-        if res.violation and self.params.violation_search != "off":
-            return self._start_search(k, self.params.violation_search, res.r_after, pos)
+        kind = self.params.violation_search
+        if res.violation and kind != "off":
+            return self._start_search(k, kind, res.r_after, pos)
         return False
 
-    def _start_search(self, k: int, kind: str, r: float, pos: np.ndarray) -> bool:
+    def _start_search(self, k: int, kind: Literal["missing", "low_confidence"], r: float,
+                      pos: np.ndarray) -> bool:
         if not self.search.start(pos, kind, r, landmark=k):
             return False
         self._anchors_emitted = 0
@@ -329,13 +334,13 @@ class Contextual(Module):
         nh = self.params.hda_cells
         pos = self.position
         zero = np.zeros(nh)
-        mem_on = self._target is not None
+        target = self._target
         g_goal = self.memory.feeder_vector()
         search_on = self.search.active
-        vals = {
-            "memory_target": (vector_code(self._target - (pos - self._origin), nh) if mem_on
-                              else zero),
-            "memory_on": float(mem_on),
+        vals: dict[str, Any] = {
+            "memory_target": (vector_code(target - (pos - self._origin), nh)
+                              if target is not None else zero),
+            "memory_on": float(target is not None),
             "vector_target": vector_code(g_goal - pos, nh) if g_goal is not None else zero,
             "vector_on": float(g_goal is not None),
             "search_target": vector_code(self._search_cmd_target, nh) if search_on else zero,

@@ -63,6 +63,7 @@ class RouteNoise(Module):
     """
 
     Params = RouteNoiseParams
+    params: RouteNoiseParams
 
     def __init__(self, params: RouteNoiseParams, ctx: ModuleContext):
         super().__init__(params, ctx)
