@@ -244,7 +244,8 @@ def test_mode_records_the_circuits_winning_gate():
         codes[b] = d.mod.recordables()["mode"][0]
     assert codes == {"avoid": 5.0, "feeder_approach": 4.0, "search": 3.0, "memory": 2.0,
                      "vector": 1.0, "explore": 0.0}
-    assert d.mod.trace_attrs()["mode_codes"] == codes
+    assert d.mod.trace_attrs()["mode_labels"] == [
+        "explore", "vector", "memory", "search", "feeder_approach", "avoid"]
 
 
 def test_memory_target_points_to_the_stored_goal():

@@ -59,6 +59,27 @@ def test_later_runs_are_guided(short_trace):
         assert tr.group("vector_on")[np.searchsorted(ticks, eps[1]["start_tick"]) + 5, 0] == 1.0
 
 
+def test_mode_is_the_winning_gate_of_the_circuit(short_trace):
+    # mode(t) is the behaviour group's winner over the gates of tick t - 1: avoidance and the
+    # odour approach win over the guidance whenever they are on
+    with Trace(short_trace) as tr:
+        mode = tr.module("contextual", "mode")[1:, 0]
+        avoid = tr.group("avoid_on")[:-1, 0] > 0.5
+        chemo = tr.group("chemo_on")[:-1, 0] > 0.5
+        search = tr.group("search_on")[:-1, 0] > 0.5
+        memory = tr.group("memory_on")[:-1, 0] > 0.5
+        vector = tr.group("vector_on")[:-1, 0] > 0.5
+        labels = list(tr.dataset_attrs("modules/contextual")["mode_labels"])
+    codes = {name: float(code) for code, name in enumerate(labels)}
+    # ticks where a sigmoid gate sits near its threshold are left out (graded, not 0 or 1)
+    expected = np.select([avoid, chemo, search, memory, vector],
+                         [codes["avoid"], codes["feeder_approach"], codes["search"],
+                          codes["memory"], codes["vector"]], codes["explore"])
+    assert avoid.sum() > 10 and chemo.sum() > 10
+    assert (mode == expected).mean() > 0.99
+    assert (mode[avoid] == codes["avoid"]).mean() > 0.99
+
+
 def test_reliability_is_recorded_per_episode(short_trace):
     with Trace(short_trace) as tr:
         rel = tr.module("contextual", "reliability")

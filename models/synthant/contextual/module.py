@@ -191,7 +191,7 @@ class Contextual(Module):
         return {"mode": self.mode, "position": self.position}
 
     def trace_attrs(self) -> dict[str, Any]:
-        """Channel labels and hues, the axes of the ``answer`` grid, the mode codes."""
+        """Channel labels and hues, the axes of the ``answer`` grid, the mode labels."""
         nc = self.params.channels
         return {
             "landmark_ids": list(self.column_ids),
@@ -199,7 +199,8 @@ class Contextual(Module):
             "channel_hue_deg": [360.0 * k / nc for k in range(nc)],
             "answer_angles_deg": np.rad2deg(self.grid.gamma).tolist(),
             "answer_distances": self.grid.psi.tolist(),
-            "mode_codes": {b: c for b, c in zip(BEHAVIOURS, MODE_CODES, strict=True)},
+            "mode_labels": [BEHAVIOURS[MODE_CODES.index(float(c))]
+                            for c in range(len(BEHAVIOURS))],
         }
 
     def dataset_attrs(self) -> dict[str, dict[str, Any]]:
