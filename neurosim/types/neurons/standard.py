@@ -1,35 +1,29 @@
-"""Built-in neuron types: IQR's five standard neurons, equation for equation.
+"""IQR's five standard neuron types (``StandardTypes/Neurons/*.cpp``), one class each.
 
-Every type reproduces the update of the IQR source (``StandardTypes/Neurons/*.cpp``, summarised
-in ``reference/iqr.md`` §2 and §11.1) as a vectorised step over all cells of a group. The group
-operation writes the raw summed inputs E, I and Mod into the states ``exc_in``, ``inh_in`` and
-``mod_in`` before each call (IQR §2.0); types with gains then overwrite ``exc_in`` and
-``inh_in`` with the gained values, as IQR does, so that recorded inputs show the gain.
-
-Random masks follow IQR's ``fillProbabilityMask``: m_i = [u_i ≥ 1 − P] with u = ``rng.random(N)``
-drawn once per tick, so m_i ~ Bernoulli(P). A type draws only while P < 1, so deterministic
-groups (P = 1, the default) never consume random numbers.
-
-Parameter models keep IQR's defaults and enforce only the ranges IQR's equations need
-(probabilities and persistence in [0, 1], gains ≥ 0, finite numbers). IQR's GUI ranges
-(threshold ∈ [0, 1], vm_max ≤ 1, ...) were never enforced on load and are not enforced here.
-
-The five types share their helpers and parameter models, so they stay in one file of a little
-over 400 lines (most of it the per-type equations in the docstrings).
+Each class states its equations in its docstring and builds its vectorised step from the
+helpers of :mod:`~neurosim.types.neurons.shared`; the classes register themselves on import.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import ClassVar
 
 import numpy as np
 from pydantic import Field
 
-from ..errors import SimulationError
-from .base import NeuronType, Real, Step, check_vectors
-from .base import Params as BaseParams
-from .registry import NEURONS
+from ...errors import SimulationError
+from ..base import NeuronType, Real, Step
+from ..base import Params as BaseParams
+from ..registry import NEURONS
+from .shared import (
+    THRESHOLD_DESCRIPTION,
+    FiringParams,
+    MembraneParams,
+    bind,
+    check_clip,
+    make_integrate,
+    make_mask,
+)
 
 __all__ = [
     "IntegrateFire",
@@ -38,128 +32,6 @@ __all__ = [
     "RandomSpike",
     "Sigmoid",
 ]
-
-
-# --------------------------------------------------------------------------------------------
-# helpers used at make_step time only (never inside a step closure)
-# --------------------------------------------------------------------------------------------
-
-# Each make_step (and check) receives the parameters its own ``Params`` model validated, typed
-# as the base model by the NeuronType signature; its first line, ``assert isinstance(p, ...)``,
-# states that for the type checker (it runs once per group at build time, not per tick).
-
-
-def _bind(s: dict[str, np.ndarray], names: tuple[str, ...]) -> list[np.ndarray]:
-    """Fetch the state arrays ``names`` from ``s``, checking they are (N,) float64 arrays.
-
-    The step closures write with ``out=``; a wrong dtype or shape would silently cast or
-    broadcast, so it is rejected here, once, instead.
-    """
-    check_vectors(((name, _state(s, name)) for name in names), "state", "cells")
-    return [s[name] for name in names]
-
-
-def _state(s: dict[str, np.ndarray], name: str) -> np.ndarray:
-    try:
-        return s[name]
-    except KeyError:
-        raise ValueError(f"state '{name}' is missing from the state arrays") from None
-
-
-def _make_mask(
-    probability: float, rng: np.random.Generator, n: int
-) -> Callable[[np.ndarray], None] | None:
-    """Return ``mask(fire)`` that ANDs a fresh Bernoulli(P) draw into ``fire``, or None if P == 1.
-
-    u is drawn as ``rng.random(N)`` (into a preallocated buffer, same stream) and
-    m = [u ≥ 1 − P], IQR's rule. P = 0 gives all zeros (u < 1) without drawing: the outcome
-    is certain, and a group's stream is its own, so skipping the draw changes nothing else.
-    """
-    if probability == 1.0:
-        return None
-    if probability == 0.0:
-        return lambda fire: fire.fill(False)
-    u = np.empty(n)
-    keep = np.empty(n, dtype=bool)
-    cut = 1.0 - probability
-    draw = rng.random
-
-    def mask(fire: np.ndarray) -> None:
-        draw(out=u)
-        np.greater_equal(u, cut, out=keep)
-        np.logical_and(fire, keep, out=fire)
-
-    return mask
-
-
-def _make_integrate(p: _MembraneParams, e: np.ndarray, i: np.ndarray, v: np.ndarray) -> Step:
-    """Return the membrane update shared by Linear threshold, I&F and Sigmoid (IQR §2.1 1–2).
-
-    v ← persistence·v + exc_gain·E − inh_gain·I, then the optional clip. The gained inputs are
-    written back into ``exc_in``/``inh_in`` (IQR §2.0). The operations run in IQR's order,
-    ((vmPrs·v) + gE·E) − gI·I, so results match IQR to the last bit.
-    """
-    ge, gi, prs = p.exc_gain, p.inh_gain, p.persistence
-    clip, lo, hi = p.clip, p.vm_min, p.vm_max
-
-    def integrate() -> None:
-        # Multiplications by 1 are skipped: they are exact no-ops and cost a ufunc call each.
-        if ge != 1.0:
-            np.multiply(e, ge, out=e)
-        if gi != 1.0:
-            np.multiply(i, gi, out=i)
-        if prs != 1.0:
-            np.multiply(v, prs, out=v)
-        np.add(v, e, out=v)
-        np.subtract(v, i, out=v)
-        if clip:  # maximum/minimum: the same values as np.clip at a third of its call cost
-            np.maximum(v, lo, out=v)
-            np.minimum(v, hi, out=v)
-
-    return integrate
-
-
-def _check_clip(p: BaseParams) -> str | None:
-    assert isinstance(p, _MembraneParams)  # called by the membrane types' check only
-    if p.clip and p.vm_min > p.vm_max:
-        return f"clip is on but vm_min ({p.vm_min}) > vm_max ({p.vm_max})"
-    return None
-
-
-# --------------------------------------------------------------------------------------------
-# parameter models
-# --------------------------------------------------------------------------------------------
-
-
-class _MembraneParams(BaseParams):
-    """Gains, persistence and clipping: the membrane part of IQR's Linear threshold (§2.1)."""
-
-    exc_gain: Real = Field(1.0, ge=0, description="excGain: gain g_E of the excitatory input")
-    inh_gain: Real = Field(1.0, ge=0, description="inhGain: gain g_I of the inhibitory input")
-    persistence: Real = Field(
-        0.0, ge=0, le=1, description="vmPrs: fraction of the membrane potential kept per tick"
-    )
-    clip: bool = Field(False, description="clipVm: clip v to [vm_min, vm_max] after integration")
-    vm_min: Real = Field(0.0, description="vmMin: lower clip bound (used only when clip is on)")
-    vm_max: Real = Field(1.0, description="vmMax: upper clip bound (used only when clip is on)")
-
-
-_THRESHOLD = "threshold: a cell is active when v >= threshold"
-
-
-class _FiringParams(_MembraneParams):
-    """The membrane plus IQR's probability mask and threshold (Linear threshold, I&F)."""
-
-    probability: Real = Field(
-        1.0, ge=0, le=1,
-        description="probability: chance P that a cell's output is let through each tick",
-    )
-    threshold: Real = Field(0.0, description=_THRESHOLD)
-
-
-# --------------------------------------------------------------------------------------------
-# neuron types
-# --------------------------------------------------------------------------------------------
 
 
 @NEURONS.register("linear_threshold")
@@ -181,7 +53,7 @@ class LinearThreshold(NeuronType):
     hold the gained inputs after the step.
     """
 
-    class Params(_FiringParams):
+    class Params(FiringParams):
         """Parameters of ``linear_threshold`` (IQR defaults)."""
 
     states: ClassVar[tuple[str, ...]] = ("vm", "act")
@@ -195,9 +67,9 @@ class LinearThreshold(NeuronType):
         See :meth:`NeuronType.make_step`.
         """
         assert isinstance(p, LinearThreshold.Params)
-        e, i, v, a = _bind(s, ("exc_in", "inh_in", "vm", "act"))
-        integrate = _make_integrate(p, e, i, v)
-        mask = _make_mask(p.probability, rng, v.shape[0])
+        e, i, v, a = bind(s, ("exc_in", "inh_in", "vm", "act"))
+        integrate = make_integrate(p, e, i, v)
+        mask = make_mask(p.probability, rng, v.shape[0])
         th = p.threshold
         fire = np.empty(v.shape[0], dtype=bool)
 
@@ -215,7 +87,7 @@ class LinearThreshold(NeuronType):
     @classmethod
     def check(cls, p: BaseParams) -> str | None:
         """Return a message when clip is on and vm_min > vm_max, else None."""
-        return _check_clip(p)
+        return check_clip(p)
 
 
 @NEURONS.register("integrate_fire")
@@ -244,7 +116,7 @@ class IntegrateFire(NeuronType):
     guard against dividing by zero), which is reproduced.
     """
 
-    class Params(_FiringParams):
+    class Params(FiringParams):
         """Parameters of ``integrate_fire`` (IQR defaults)."""
 
         spike_amplitude: Real = Field(
@@ -268,9 +140,9 @@ class IntegrateFire(NeuronType):
         See :meth:`NeuronType.make_step`.
         """
         assert isinstance(p, IntegrateFire.Params)
-        e, i, v, a = _bind(s, ("exc_in", "inh_in", "vm", "act"))
-        integrate = _make_integrate(p, e, i, v)
-        mask = _make_mask(p.probability, rng, v.shape[0])
+        e, i, v, a = bind(s, ("exc_in", "inh_in", "vm", "act"))
+        integrate = make_integrate(p, e, i, v)
+        mask = make_mask(p.probability, rng, v.shape[0])
         th = p.threshold
         if p.documented_spike:
             height, drop = p.spike_amplitude, p.reset
@@ -296,7 +168,7 @@ class IntegrateFire(NeuronType):
     @classmethod
     def check(cls, p: BaseParams) -> str | None:
         """Return a message when clip is on and vm_min > vm_max, else None."""
-        return _check_clip(p)
+        return check_clip(p)
 
 
 @NEURONS.register("random_spike")
@@ -326,9 +198,9 @@ class RandomSpike(NeuronType):
     def make_step(p: BaseParams, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
         """Return ``step()``, writing ``act`` in place (see :meth:`NeuronType.make_step`)."""
         assert isinstance(p, RandomSpike.Params)
-        (a,) = _bind(s, ("act",))
+        (a,) = bind(s, ("act",))
         amp = p.spike_amplitude
-        mask = _make_mask(p.probability, rng, a.shape[0])
+        mask = make_mask(p.probability, rng, a.shape[0])
         spike = np.empty(a.shape[0], dtype=bool)
 
         if mask is None:
@@ -367,7 +239,7 @@ class Sigmoid(NeuronType):
     v(t−1), which is what the in-place update uses.
     """
 
-    class Params(_MembraneParams):
+    class Params(MembraneParams):
         """Parameters of ``sigmoid`` (IQR defaults)."""
 
         midpoint: Real = Field(0.0, description="midpoint: v at which a = 1/2")
@@ -384,8 +256,8 @@ class Sigmoid(NeuronType):
         See :meth:`NeuronType.make_step`.
         """
         assert isinstance(p, Sigmoid.Params)
-        e, i, v, a = _bind(s, ("exc_in", "inh_in", "vm", "act"))
-        integrate = _make_integrate(p, e, i, v)
+        e, i, v, a = bind(s, ("exc_in", "inh_in", "vm", "act"))
+        integrate = make_integrate(p, e, i, v)
         mid, k = p.midpoint, 2.0 * p.slope
 
         def step() -> None:
@@ -402,7 +274,7 @@ class Sigmoid(NeuronType):
     @classmethod
     def check(cls, p: BaseParams) -> str | None:
         """Return a message when clip is on and vm_min > vm_max, else None."""
-        return _check_clip(p)
+        return check_clip(p)
 
 
 @NEURONS.register("pyramidal_apical_shunt")
@@ -431,7 +303,7 @@ class PyramidalApicalShunt(NeuronType):
         persistence: Real = Field(
             0.0, ge=0, le=1, description="vmPrs: fraction of the membrane potential kept per tick"
         )
-        threshold: Real = Field(0.0, description=_THRESHOLD)
+        threshold: Real = Field(0.0, description=THRESHOLD_DESCRIPTION)
         reset: Real = Field(0.0, description="vmReset: subtracted from v after a spike")
 
     states: ClassVar[tuple[str, ...]] = ("vm", "act", "shunt", "backprop")
@@ -450,7 +322,7 @@ class PyramidalApicalShunt(NeuronType):
             From ``step()``, when ``mod_in`` is exactly 1 in some cell.
         """
         assert isinstance(p, PyramidalApicalShunt.Params)
-        e, i, m, v, a, shunt, bp = _bind(
+        e, i, m, v, a, shunt, bp = bind(
             s, ("exc_in", "inh_in", "mod_in", "vm", "act", "shunt", "backprop")
         )
         prs, th, drop = p.persistence, p.threshold, p.reset
