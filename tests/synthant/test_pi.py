@@ -44,7 +44,7 @@ processes:
     groups:
       compass: {{shape: [8, 1]}}
       odometry_code: {{shape: [8, 1]}}
-      encounter: {{shape: 1}}
+      encounter_start: {{shape: [1, 24]}}
 {extra}
 """
 
@@ -108,17 +108,18 @@ def test_encounter_onset_resets_the_local_hda_only(root, tmp_path):
     track = tmp_path / "track.csv"
     ticks = write_track(track, [(0.5, 0.5), (2.5, 0.5)])
     extra = """stimuli:
-  - {group: encounter, mode: clamp, values: 1.0, from_tick: 200, to_tick: 230}
-  - {group: encounter, mode: clamp, values: 0.0, from_tick: 231}
+  - {group: encounter_start, mode: clamp, values: 1.0, from_tick: 200, to_tick: 200}
+  - {group: encounter_start, mode: clamp, values: 0.0, from_tick: 201}
 """
     sim = Simulator(build(neurosim.loads(system(root, track, extra))))
     sim.run(ticks + 5)
     g = decode(sim.built.groups["hda_global"].states["act"])
     loc = decode(sim.built.groups["hda_local"].states["act"])
     np.testing.assert_allclose(g, [2.0, 0.0], atol=1e-9)
-    # encounter on at tick 200 -> onset cell at 201 -> hda_local reset at 202. A move reaches
-    # the HDA two ticks after the module made it (module -> odometry_code -> hda), so the
-    # reset at 202 keeps the move of tick 200 on: x(end) - x(199), with x(k) = 0.5 + 0.005 k
-    expected = 2.5 - (0.5 + 0.15 * DT * 199)
+    # encounter_start at tick 200 -> onset cell at 202 (delay 1) -> hda_local reset at 203. A
+    # move reaches the HDA two ticks after the module made it (module -> odometry_code ->
+    # hda), so the reset at 203 keeps the move of tick 201 on: x(end) - x(200), with
+    # x(k) = 0.5 + 0.005 k
+    expected = 2.5 - (0.5 + 0.15 * DT * 200)
     assert loc[0] == pytest.approx(expected, abs=1e-9)
     assert abs(loc[1]) < 1e-9
