@@ -69,8 +69,9 @@ port                     size             encoding
 
 Recorded: ``mode`` (1,) every recorded tick: what the circuit drove, the winning gate of
 ``behaviour`` as 5 avoid, 4 feeder approach, 3 search, 2 memory, 1 vector, 0 explore (trace
-attr ``mode_labels``, the behaviour of each code); ``position`` (2,), the decoded PI position. Per episode, at its end, one
-column per landmark of ``landmarks`` (else per identity channel), NaN for never-seen
+attr ``mode_labels``, the behaviour of each code); ``position`` (2,), the decoded PI
+position. Per episode, at its end, one column per landmark of ``landmarks`` (else per
+identity channel), NaN for never-seen
 identities: ``reliability`` r; ``t_ret``, the last run the landmark was met; ``goal_vectors``
 (2 per column), L → feeder = G_goal − P_L on the most recent sequence with L (the §4.1
 readout). Trace attributes: ``landmark_ids`` (the column names), ``landmark_channels``,
