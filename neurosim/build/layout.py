@@ -113,7 +113,7 @@ def batchable(neuron: Component) -> bool:
     cls, p = neuron.cls, neuron.params
     if not getattr(cls, "elementwise", True):
         return False
-    # probability 1 or 0 is how the built-in types say "no draw" (docs/iqr.md §2): see _make_mask
+    # probability 1 or 0 is how the built-in types say "no draw" (docs/iqr.md §2): see make_mask
     return not cls.uses_rng or getattr(p, "probability", None) in (0.0, 1.0)
 
 
