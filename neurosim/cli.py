@@ -1,4 +1,4 @@
-"""The ``neurosim`` command line (DESIGN §6).
+"""The ``neurosim`` command line (docs/design.md §6).
 
 Exit codes: 0 success, 2 bad input (config, usage, unreadable file), 1 a failure during the run.
 Errors are one clear message; ``--debug`` shows the traceback.

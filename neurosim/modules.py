@@ -2,7 +2,7 @@
 
 A module is a Python object stepped by the simulator once per due tick of its process. It
 reads the ``act`` of its input groups (this tick) and writes its output ports, which reach the
-target groups as excitatory input on the next tick (IQR §1.8). Ports are declared with their
+target groups as excitatory input on the next tick (docs/iqr.md §1.8). Ports are declared with their
 sizes and checked against the groups at build time.
 
 Subclass :class:`Module`, register it with ``@MODULES.register("pkg.name")`` and list the plugin

@@ -1,4 +1,4 @@
-# The SyntheticAnt (Mathews et al.; spec `synthant-spec.md`): body and world, reactive and
+# The SyntheticAnt (Mathews et al.; described in docs/model.md): body and world, reactive and
 # adaptive layers and path integration. The contextual layer (memory, expectation
 # reinforcement, Lévy search) comes on top of these in systems/experiments/.
 #
@@ -15,7 +15,7 @@ include:
   - synthant/pi.yaml
 episodes:
   count: 5
-  timeout: 9000             # 300 s per run (spec §1.1)
+  timeout: 9000             # 300 s per run (docs/model.md §1.1)
 record:
   every: 1
   groups:

@@ -1,4 +1,4 @@
-"""Connectivity expansion pinned to IQR (iqr.md §4.1–4.3, §11.3–11.4).
+"""Connectivity expansion pinned to IQR (docs/iqr.md §4.1–4.3, §11.3–11.4).
 
 Hand-computed answers first, then a slow pure-Python port of IQR's loops
 (``ClsFEConnection::calculateArbPattern`` and ``ClsTopologyRect/Sparse``) that the vectorised

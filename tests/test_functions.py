@@ -1,4 +1,4 @@
-"""Delay and attenuation functions, pinned to hand-computed values of iqr.md §4.4 / §11.5 and
+"""Delay and attenuation functions, pinned to hand-computed values of docs/iqr.md §4.4 / §11.5 and
 IQR's ClsFunctions.h (C ``round`` for delays, truncating casts, A_max per type)."""
 
 import math
@@ -114,7 +114,7 @@ def test_linear_delay_rounds_half_away_from_zero():
 
 @pytest.mark.parametrize("params", [{"min": 0, "max": 1}, {"min": 0.5, "max": 0.5}])
 def test_linear_with_zero_max_distance_is_an_error(params):
-    # IQR divides 0/0 and gets NaN (iqr.md §8 item 8); here it is an error, always.
+    # IQR divides 0/0 and gets NaN (docs/iqr.md §8 item 8); here it is an error, always.
     with pytest.raises(BuildError, match="largest synapse distance"):
         gains(FunLinear, params, np.zeros(4), rng())
     with pytest.raises(BuildError, match="largest synapse distance"):

@@ -1,6 +1,6 @@
 """`neurosim import-iqr`: IQR system files (.iqr) converted to neurosim YAML (iqr.md §1, §4, §7).
 
-Expected connectivity is worked out by hand from reference/iqr.md §4 (projection points,
+Expected connectivity is worked out by hand from docs/iqr.md §4 (projection points,
 ceil/floor rectangle rule, distances to the real projection point, round-half-away delays,
 gain = A_max − α) and compared with what the converted system builds.
 """
@@ -518,7 +518,7 @@ def test_region_starting_outside_the_group_is_shifted_as_iqr_does(tmp_path):
       <Topology><TopologyRect hcount="4" vcount="1"/></Topology>
     </Group></Process>""")
     text, spec, built, conn = load(write(tmp_path, body))
-    # W = 4: xstart - 1 + width = 6 > 4 → xstart = 4 - 2 + 1 = 3 (iqr.md §4.1)
+    # W = 4: xstart - 1 + width = 6 > 4 → xstart = 4 - 2 + 1 = 3 (docs/iqr.md §4.1)
     assert data(text)["connections"][0]["pattern"]["source"] == {"region": [3, 1, 2, 1]}
     # the 2-cell region (cells 2, 3) is mapped onto the single target cell: source point 3.5,
     # rect 1×1 RF around it → cells 3 and 4 (indices 2, 3), distance 0.5 each

@@ -1,6 +1,6 @@
 """Streaming HDF5 recording (neurosim.record) and the Trace reader (neurosim.trace).
 
-Pins the normative trace layout of DESIGN §5, the crash-safety promise (a writer killed by
+Pins the normative trace layout of docs/design.md §5, the crash-safety promise (a writer killed by
 SIGKILL at any moment leaves a readable file with contiguous rows up to the last flush), and the
 HDF5 SWMR behaviour that the recorder's design relies on.
 """

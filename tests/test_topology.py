@@ -1,4 +1,4 @@
-"""Topology: IQR's 1-based row-major rectangles and sorted sparse site lists (iqr.md §1.3)."""
+"""Topology: IQR's 1-based row-major rectangles and sorted sparse site lists (docs/iqr.md §1.3)."""
 
 import numpy as np
 import pytest
@@ -31,7 +31,7 @@ def test_rect_index_of_outside_or_non_integral_is_minus_one():
 
 
 def test_index_of_does_not_wrap():
-    # Wrapping belongs to the arborization step only (IQR §4.3).
+    # Wrapping belongs to the arborization step only (docs/iqr.md §4.3).
     t = Topology.rect(4, 3, wrap_x=True, wrap_y=True)
     assert t.index_of([0, 5], [1, 4]).tolist() == [-1, -1]
 

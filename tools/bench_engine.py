@@ -1,4 +1,4 @@
-"""Engine benchmark: the reference network of DESIGN §8 against the numpy floor and peers.
+"""Engine benchmark: the reference network of docs/design.md §8 against the numpy floor and peers.
 
 N leaky rate neurons (IQR linear threshold with persistence, i.e. v <- p*v + W@a + I,
 a = max(v, 0)), a sparse random recurrent W with fan-in k = min(100, N/10), and a constant

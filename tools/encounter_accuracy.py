@@ -7,7 +7,7 @@ positions ``/modules/arena/landmarks`` (per episode).
 
 Ground truth: a *true pass* of landmark L is a maximal stretch of ticks with the robot's centre
 within ``r_det + hysteresis`` (0.35 m) of L's centre in which it came within ``r_det`` (0.30 m)
-(spec §1.1); its onset is the first tick within r_det.
+(docs/model.md §1.1); its onset is the first tick within r_det.
 
 Each ``encounter`` event (tick t, label) is matched to the true passes that contain t (the pass
 stretch extended by ``--slack`` ticks after it, for the perception latency):
@@ -15,7 +15,7 @@ stretch extended by ``--slack`` ticks after it, for the perception latency):
 * *detected*: a pass of the labelled landmark, the first event of that pass; a later one in the
   same pass is a *duplicate*;
 * *boundary*: no pass of the labelled landmark, but it was within r_det + hysteresis: a
-  landmark 8 pixels wide can be 0.287-0.328 m away (pixel quantisation, spec §1.4 counts the
+  landmark 8 pixels wide can be 0.287-0.328 m away (pixel quantisation, model.md §1.4 counts the
   range estimate), so these are neither true nor false;
 * *identity error*: no pass of the labelled landmark, but a pass of another one;
 * *false*: identity errors plus events with no landmark within range at all;

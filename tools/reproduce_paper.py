@@ -4,7 +4,7 @@ Runs experiment (a) landmark stability, (b) confidence recovery and (c) manipula
 seed through neurosim's dask driver (:func:`neurosim.sweep.run_jobs`: a LocalCluster of one
 single-threaded worker process per core by default), then writes into ``OUT``:
 
-* ``results.json``: every acceptance criterion of spec §4 / §10.3 (a1-a6, b1-b2, c1-c7) with its
+* ``results.json``: every acceptance criterion of model.md §4 / §10.3 (a1-a6, b1-b2, c1-c7) with its
   value (median, IQR, share of seeds) and whether it holds, plus the run time;
 * ``results.md``: the same as a table;
 * the figures: Table I per seed (``a/table1.csv``), Fig. 6 surfaces and skewness (``a/``),
@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", default="1:41", help="seeds: A:B (A <= seed < B, as for "
                     "neurosim sweep), a seed, or a comma list; default 1:41, the 40 seeds 1-40 "
-                    "(spec §10.3: >= 40)")
+                    "(docs/model.md §10.3: >= 40)")
     ap.add_argument("--experiments", nargs="+", choices=sorted(EXPERIMENTS), default=["a", "b",
                                                                                       "c"])
     ap.add_argument("--workers", type=int, default=default_workers(),

@@ -466,7 +466,7 @@ def step_length(dx: float, dy: float, heading_mid: float) -> float:
     """Odometric step: the displacement projected on the (mid-tick) heading.
 
     While the robot slides along a wall this is smaller than the commanded step, as wheel
-    slip would make it; driving backwards gives a negative step (spec §10.4).
+    slip would make it; driving backwards gives a negative step (docs/model.md §10.4).
     """
     return dx * np.cos(heading_mid) + dy * np.sin(heading_mid)
 

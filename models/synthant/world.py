@@ -39,7 +39,7 @@ class RobotParams(Params):
     Attributes
     ----------
     radius : float
-        Disc radius, 0.035 m (e-puck/Khepera class, spec §1.1).
+        Disc radius, 0.035 m (e-puck/Khepera class, docs/model.md §1.1).
     mass : float
         0.2 kg; only the ratio to ``physics.max_force`` matters.
     """

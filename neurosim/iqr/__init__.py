@@ -1,7 +1,7 @@
 """Import IQR system files (``.iqr``) as neurosim YAML: ``neurosim import-iqr FILE.iqr``.
 
-An IQR system file (``reference/iqr.md`` §1, DTD ``iqrSystem.dtd``) is read as tolerantly as
-IQR itself reads it and written as a neurosim system (DESIGN §4, README "Writing a system").
+An IQR system file (``docs/iqr.md`` §1, DTD ``iqrSystem.dtd``) is read as tolerantly as
+IQR itself reads it and written as a neurosim system (docs/design.md §4, README "Writing a system").
 The result carries a header comment naming the source file and listing everything that could
 not be carried over; the details are repeated as comments next to the affected items.
 

@@ -1,4 +1,4 @@
-"""Plots of a trace: ``neurosim plot TRACE.h5 --kind KIND`` (DESIGN §6, style §3.5).
+"""Plots of a trace: ``neurosim plot TRACE.h5 --kind KIND`` (docs/design.md §6, style §3.5).
 
 A plot kind is a function ``f(trace, args) -> matplotlib.figure.Figure`` registered with
 :func:`plot_kind`, which also declares the command-line options the kind reads; ``args`` is the

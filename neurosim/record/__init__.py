@@ -1,4 +1,4 @@
-"""Streaming HDF5 recording of a run (the trace layout of DESIGN §5).
+"""Streaming HDF5 recording of a run (the trace layout of docs/design.md §5).
 
 The simulator binds every recorded array once (:class:`Series`), then calls
 :meth:`Recorder.record` once per recorded tick. ``record`` only copies the bound arrays into a

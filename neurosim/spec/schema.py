@@ -172,7 +172,7 @@ class EpisodeSpec(Strict):
 
 
 class SystemSpec(Strict):
-    """A whole system file (DESIGN §4)."""
+    """A whole system file (docs/design.md §4)."""
 
     neurosim: Literal[1] = 1
     name: str = "system"

@@ -59,7 +59,7 @@ class NeuronType:
     """A neuron type: states over all cells of a group and one vectorised update.
 
     The group operation first writes the summed raw inputs into the states ``exc_in``, ``inh_in``
-    and ``mod_in`` (IQR §2.0), then calls the step; types with gains overwrite ``exc_in`` and
+    and ``mod_in`` (iqr.md §2.0), then calls the step; types with gains overwrite ``exc_in`` and
     ``inh_in`` with the gained values, as IQR does. ``act`` is the output state.
     """
 

@@ -3,7 +3,7 @@
 Each function maps the distance δ of every synapse of a connection (from
 :func:`neurosim.types.connectivity.expand`) to a value f(δ). As a **delay** it becomes an
 integer number of ticks d_s >= 0; as an **attenuation** α_s it becomes the gain
-g_s = A_max - α_s by which every synapse output is multiplied (IQR §3.1 step 5).
+g_s = A_max - α_s by which every synapse output is multiplied (docs/iqr.md §3.1 step 5).
 
 The conversions are IQR's, type by type (``(int)round`` is C ``round``: half away from zero,
 so 2.5 → 3; it is not the half-even ``lrint`` the geometry uses):
@@ -157,7 +157,7 @@ def attenuations(
 def gains(
     fn_cls: type[Function], params: Any, dist: np.ndarray, rng: np.random.Generator
 ) -> np.ndarray:
-    """Return the float64 gain g_s = A_max - α_s of every synapse (IQR §3.1 step 5)."""
+    """Return the float64 gain g_s = A_max - α_s of every synapse (docs/iqr.md §3.1 step 5)."""
     alpha, a_max = attenuations(fn_cls, params, dist, rng)
     return a_max - alpha
 

@@ -1,9 +1,9 @@
-"""Built-in synapse types: IQR's Fixed weight, Hebbian and Apical shunt (iqr.md §3, §11.2).
+"""Built-in synapse types: IQR's Fixed weight, Hebbian and Apical shunt (docs/iqr.md §3, §11.2).
 
 A synapse type computes the output o_s of every synapse s of a connection from x_s, the
 pre-synaptic ``act`` of this tick, and y_s, the bound post-synaptic feedback state read at the
 synapse's delay. Attenuation, delay and summation onto the post cells belong to the connection
-operation (IQR §3.1 steps 5–7), not to the type.
+operation (docs/iqr.md §3.1 steps 5–7), not to the type.
 
 ``make_step(p, x, y, s, out)`` binds the arrays once; the connection operation refills ``x`` and
 ``y[...]`` in place before each call, and the closure writes ``out`` and updates the per-synapse
@@ -97,7 +97,7 @@ class FixedWeight(SynapseType):
 
 @SYNAPSES.register("hebbian")
 class Hebbian(SynapseType):
-    r"""Hebbian synapse (IQR ``synapseHebbian``, iqr.md §3.4), with optional decay and bounds.
+    r"""Hebbian synapse (IQR ``synapseHebbian``, docs/iqr.md §3.4), with optional decay and bounds.
 
     Notes
     -----
@@ -184,7 +184,7 @@ class Hebbian(SynapseType):
 
 @SYNAPSES.register("apical_shunt")
 class ApicalShunt(SynapseType):
-    r"""Apical shunt synapse (IQR ``synapseApicalShunt``, iqr.md §3.5).
+    r"""Apical shunt synapse (IQR ``synapseApicalShunt``, docs/iqr.md §3.5).
 
     Notes
     -----

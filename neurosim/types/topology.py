@@ -1,6 +1,6 @@
 """Group topologies: which lattice sites hold cells, and the cell index of each site.
 
-IQR (``reference/iqr.md`` §1.3, §4.5, §11.6) knows two usable topologies:
+IQR (``docs/iqr.md`` §1.3, §4.5, §11.6) knows two usable topologies:
 
 * ``TopologyRect``: a full W×H lattice, 1-based (x, y) with (1, 1) at the top left, cells
   indexed row-major, ``idx = (y - 1)·W + x - 1``; optionally a cylinder (``cylinderVert``
@@ -178,7 +178,7 @@ class Topology:
         -------
         numpy.ndarray
             Same shape as the broadcast inputs (0-d for scalars). No wrapping is applied:
-            wrapping belongs to the arborization step (IQR §4.3).
+            wrapping belongs to the arborization step (docs/iqr.md §4.3).
         """
         xa, ya = np.broadcast_arrays(np.asarray(x), np.asarray(y))
         valid = np.ones(xa.shape, dtype=bool)

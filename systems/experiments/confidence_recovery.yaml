@@ -1,4 +1,4 @@
-# Experiment (b), confidence recovery versus search intensity θ (spec §4.2, Fig. 7; §10.3).
+# Experiment (b), confidence recovery versus search intensity θ (docs/model.md §4.2, Fig. 7; §10.3).
 #
 # Arena C and the manipulation protocol of experiment (c) (manipulation.yaml: runs 1-21
 # unmanipulated, M1, M2 removed in run 22, restored in run 23), cut into legs so that one

@@ -1,4 +1,4 @@
-# Experiment (a), landmark stability learning (spec §4.1, Fig. 6, Table I; corrections §10).
+# Experiment (a), landmark stability learning (docs/model.md §4.1, Fig. 6, Table I; corrections §10).
 #
 # The full SyntheticAnt (body, reactive, adaptive, PI) plus the contextual layer, in arena A
 # (3 x 3 m, nest (0.4, 0.5), feeder 2.5 m away at 35 deg, L1..L10 drawn from the seed

@@ -1,4 +1,4 @@
-# Experiment (c), the manipulation / restoration task (spec §4.3, Figs. 8-9; corrections §10).
+# Experiment (c), the manipulation / restoration task (docs/model.md §4.3, Figs. 8-9; corrections §10).
 #
 # The full SyntheticAnt (body, reactive, adaptive, PI) plus the contextual layer, in arena C
 # (3 x 1.2 m corridor, nest right (2.8, 0.6), feeder left (0.2, 0.6), three wall-attached

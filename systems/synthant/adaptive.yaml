@@ -1,4 +1,4 @@
-# Adaptive layer of the SyntheticAnt (spec §1.4, §1.1, §5): landmark identity, apparent size
+# Adaptive layer of the SyntheticAnt (docs/model.md §1.4, §1.1, §5): landmark identity, apparent size
 # (range), bearing and the encounter event, from the arena's colour camera, in built-in
 # neuron types only.
 #
@@ -42,7 +42,7 @@
 #   w(r_det = 0.30) = 7.66 px -> on at >= 8 px: d in (R/sin 8 deg, R/sin 7 deg] = (0.287, 0.328]
 #   off at <= 5 px: d in (R/sin 6 deg, R/sin 5 deg] = (0.383, 0.459], beyond r_det + 0.05
 # Counts are integers: thresholds 7.5 (on) and 5.5 (hold) on W_k, halfway between counts.
-# The hold ends only beyond r_det + 0.05 m (spec §1.1): with a hold at 7 px (off at 6 px, d
+# The hold ends only beyond r_det + 0.05 m (docs/model.md §1.1): with a hold at 7 px (off at 6 px, d
 # possibly 0.328 m) a robot lingering near r_det started the same landmark again and again.
 # The onset needs the on size on two images in a row, so that one image in which hue noise
 # (2 sigma, per landmark and tick) pushes a third of a near neighbour's mass into the window

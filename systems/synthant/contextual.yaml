@@ -1,4 +1,4 @@
-# Contextual layer of the SyntheticAnt (spec §1.5, §1.6, §3): the synthant.contextual module
+# Contextual layer of the SyntheticAnt (docs/model.md §1.5, §1.6, §3): the synthant.contextual module
 # (STM/LTM of landmark segments, reliability by expectation reinforcement, memory answer,
 # Lévy search; models/synthant/contextual/) and three steering circuits that turn its
 # target vectors into motor turns, arbitrated by inhibition on top of reactive.yaml.
@@ -8,7 +8,7 @@
 #   memory_target / memory_on   MEMORY_GUIDED: the mode of the memory answer (eqs. 1-10)
 #   vector_target / vector_on   VECTOR_GUIDED: G_goal - position, the stored nest->feeder vector
 #   search_target / search_on   LEVY_SEARCH:   the current anchor of the modified Lévy walk
-# Route noise (spec §1.6, synthant.route_noise) turns the memory and vector targets on their way
+# Route noise (docs/model.md §1.6, synthant.route_noise) turns the memory and vector targets on their way
 # to the steering: h'_j = cos n h_j - sin n h_(j+2) (h_(j+2) = D sin(phi_T - phi_j)), products
 # with the module's [cos n, sin n]; the search target is steered as it is.
 # Each target is steered to exactly as homing is in pi.yaml / reactive.yaml:
@@ -18,7 +18,7 @@
 # so a target to the left turns left, one to the right turns right, and a target ahead
 # (sin = 0) drives straight on; a gate at 0 leaves the turn cells at <= 2 D - 100 < 0, silent.
 #
-# Mode arbitration (spec §1.6: AVOID > FEEDER_APPROACH > LEVY_SEARCH > MEMORY_GUIDED >
+# Mode arbitration (docs/model.md §1.6: AVOID > FEEDER_APPROACH > LEVY_SEARCH > MEMORY_GUIDED >
 # VECTOR_GUIDED > EXPLORE), subsumption as inhibition, as in reactive.yaml:
 #   avoid_on  --| search_turn, memory_turn, vector_turn
 #   chemo_on  --| search_turn, memory_turn, vector_turn     (odour approach, C >= C_det)
@@ -41,7 +41,7 @@ processes:
   contextual:
     module:
       type: synthant.contextual
-      # spec §10 defaults (memory, search; see the module), with one choice among the spec's
+      # docs/model.md §10 defaults (memory, search; see the module), with one choice among the spec's
       # options: the Lévy search loops (levy_mode: loop, §3.2: each excursion goes out l/2
       # from the anchor and returns, Reynolds 2008 for Cataglyphis), so that the search stays
       # on its anchor, which walks back towards the nest. What it costs and gains, measured:
@@ -195,7 +195,7 @@ processes:
         reset: episode
   route_noise:
     module:
-      type: synthant.route_noise     # OU noise on the commanded heading (spec §1.6)
+      type: synthant.route_noise     # OU noise on the commanded heading (docs/model.md §1.6)
       outputs: {heading_noise: heading_noise}
     groups:
       heading_noise:
@@ -321,7 +321,7 @@ connections:
        {source: [[1, 1]], target: [[3, 1]]}, {source: [[2, 1]], target: [[4, 1]]}]}}
 
   # ======================================================================================
-  # arbitration (spec §1.6) by inhibition; 10 > 8.5, the most a gated turn cell can hold
+  # arbitration (docs/model.md §1.6) by inhibition; 10 > 8.5, the most a gated turn cell can hold
   # ======================================================================================
   # AVOID over all guidance
   - {name: avoid_over_search, source: avoid_on, target: search_turn, kind: inhibitory,

@@ -1,4 +1,4 @@
-# Path integration with heading-direction accumulator (HDA) cells (spec §1.3).
+# Path integration with heading-direction accumulator (HDA) cells (docs/model.md §1.3).
 #
 # N = 8 cells with preferred directions phi_j = 2 pi j / 8 (counter-clockwise from +x, the
 # compass code of the arena). Each tick the arena's odometry_code delivers

@@ -1,4 +1,4 @@
-# Reactive layer of the SyntheticAnt (spec §1.2): collision avoidance, chemosearch, homing
+# Reactive layer of the SyntheticAnt (docs/model.md §1.2): collision avoidance, chemosearch, homing
 # along the path-integration home vector and exploration, arbitrated by inhibition.
 #
 # Motor group (world.yaml): [forward, backward, left, right]; v = v_max (f - b),
@@ -22,14 +22,14 @@ processes:
         shape: 1
         doc: >-
           1 when a front ray (0, 45, 90, 270, 315 deg) reads more than 0.2, i.e. an object
-          closer than 0.08 m with the 0.10 m range (spec §1.2, §10: the front five rays)
+          closer than 0.08 m with the 0.10 m range (docs/model.md §1.2, §10: the front five rays)
         neuron: {type: sigmoid, midpoint: 0.15, slope: 15.0}
       avoid_turn:
         shape: [2, 1]
         doc: >-
           [left, right]: turn away from the nearer side; straight ahead turns left. The two
           cells inhibit each other and persist, so a symmetric reading (a corner) still gives
-          one decisive turn that lasts until the way is free (spec §10: keep the last sign)
+          one decisive turn that lasts until the way is free (docs/model.md §10: keep the last sign)
         neuron: {type: linear_threshold, persistence: 0.5, clip: true, vm_min: -1.0, vm_max: 1.0}
       chemo_on:
         shape: 1

@@ -7,7 +7,7 @@ processes:
     module:
       type: synthant.arena
       params:
-        arena: {kind: A}       # landmarks L1..L10 alongside the nest->feeder route (spec §10.2)
+        arena: {kind: A}       # landmarks L1..L10 alongside the nest->feeder route (docs/model.md §10.2)
       inputs: {motor: motor}
       outputs:
         proximity: prox

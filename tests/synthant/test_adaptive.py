@@ -237,7 +237,7 @@ def test_encounter_turns_on_at_r_det_and_off_beyond_r_det_plus_5cm(one_pass):
     np.testing.assert_array_equal(chan[2:, 6], hysteresis(count)[:-2])
     np.testing.assert_array_equal(rec["encounter"][1:, 0], chan[:-1, 6])
     # the image that switches it was taken LAG ticks earlier, inside the geometric bands: on
-    # at r_det (one pixel of quantisation), off beyond r_det + 0.05 (spec §1.1)
+    # at r_det (one pixel of quantisation), off beyond r_det + 0.05 (docs/model.md §1.1)
     d_on, d_off = d[t_on - LAG], d[t_off - LAG]
     assert D_ON[0] < d_on <= D_ON[1]
     assert D_OFF[0] < d_off <= D_OFF[1]

@@ -87,7 +87,7 @@ def test_sampler_bounds_and_scalar():
 def test_median_closed_form():
     # μ = 2: F(m) = 1/2 ⇔ m = l_min / (1 − (1 − l_min/l_max)/2) = 0.05 / (31/60) = 3/31 m
     assert levy_median() == pytest.approx(3 / 31, rel=1e-12)
-    assert levy_median() == pytest.approx(0.0968, abs=5e-5)  # spec §3.2
+    assert levy_median() == pytest.approx(0.0968, abs=5e-5)  # docs/model.md §3.2
     assert levy_cdf(levy_median()) == pytest.approx(0.5, abs=1e-12)
     n = 100_000
     x = levy_lengths(np.random.default_rng(2), n)

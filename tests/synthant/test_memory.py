@@ -1,4 +1,4 @@
-"""Contextual memory core (spec §1.5, §2, §4 sanity list, §10 F1-F7): pinned to known answers."""
+"""Contextual memory core (model.md §1.5, §2, §4, §10 F1-F7): pinned to known answers."""
 
 import math
 import pickle
@@ -228,7 +228,7 @@ def test_mixture_weights_by_retention_time_and_reliability():
     assert [c.weight for c in comps] == pytest.approx([0.1, 0.9])
     ans = answer_from(comps, grid)
     assert ans.dominant == 0 and ans.mode[0] == pytest.approx(0.0)
-    # the peak ratio reliable : unreliable for equal weights is ≈ 50 (spec §2.3)
+    # the peak ratio reliable : unreliable for equal weights is ≈ 50 (docs/model.md §2.3)
     eq = components_from([a, b], [0.9, 0.05], [1, 1], p)
     assert 30 < eq[0].peak / eq[1].peak < 80
 

@@ -1,4 +1,4 @@
-"""Experiment (c) (spec §4.3): metric functions on hand-built inputs, the criteria on
+"""Experiment (c) (docs/model.md §4.3): metric functions on hand-built inputs, the criteria on
 constructed per-seed lists, the arena-C layout fixes, and one quick pipeline run."""
 
 from __future__ import annotations

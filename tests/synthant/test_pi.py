@@ -1,4 +1,4 @@
-"""HDA path integration (spec §1.3): the normative decoding of hda_global is the displacement."""
+"""HDA path integration (model.md §1.3): hda_global decodes to the displacement."""
 
 import math
 

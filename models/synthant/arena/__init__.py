@@ -50,7 +50,7 @@ port                size           encoding
                                    ``1 + N(0, odometry.noise^2)``; negative when reversing) and
                                    the same compass heading as ``compass`` (rad, [0, 2 pi)).
 ``odometry_code``   cells          ``ds (1 + cos(theta_c - 2 pi j / N)) / 2`` (m): summed over
-                                   ticks it is a non-negative HDA population (spec §1.3); decode
+                                   ticks it is a non-negative HDA population (model.md §1.3); decode
                                    from ``a_j - mean(a)``.
 ``odour``           2              ``[left, right]`` odour ``C + N(0, noise^2)`` clipped at 0,
                                    sensors ``lateral`` [0.03 m] left/right of the centre.
@@ -67,7 +67,7 @@ landmark radius, camera pixel width, encounter radius r_det and hysteresis, robo
 one source of these numbers for the contextual module and the memory (``ctx.peers`` in their
 ``init()``).
 
-Parameters (YAML ``params:``; every key optional, defaults from spec §1.1, §5 and §10)::
+Parameters (YAML ``params:``; every key optional, defaults from docs/model.md §1.1, §5 and §10)::
 
     arena:                        # layout, see synthant.layouts: kind A (default), C or explicit
       kind: C

@@ -21,7 +21,7 @@ Vec2 = tuple[float, float]
 
 
 class MotorParams(Params):
-    """Motor port scaling and motor noise (spec §1.1).
+    """Motor port scaling and motor noise (docs/model.md §1.1).
 
     Attributes
     ----------
@@ -68,7 +68,7 @@ class CameraParams(Params):
     max_range : float, optional
         Nothing beyond this distance (m) is seen; unlimited by default.
     hue_noise_deg : float
-        S.d. of the hue noise (deg), one draw per landmark per tick (spec §5: 3 deg). The
+        S.d. of the hue noise (deg), one draw per landmark per tick (docs/model.md §5: 3 deg). The
         adaptive layer should not add hue noise again.
     colour_sectors : int
         Sectors of ``camera_colour`` across the field of view, 36 (10 deg each).
@@ -111,7 +111,7 @@ class OdometryParams(Params):
     Attributes
     ----------
     noise : float
-        Relative s.d. of the measured step per tick (spec §1.1: "noise as above", 0.05).
+        Relative s.d. of the measured step per tick (docs/model.md §1.1: "noise as above", 0.05).
     """
 
     noise: NonNegativeFloat = 0.05
@@ -144,7 +144,7 @@ class StartParams(Params):
     Attributes
     ----------
     position : (float, float), optional
-        Start centre; the nest centre by default (spec §1.1).
+        Start centre; the nest centre by default (docs/model.md §1.1).
     heading_deg : float, optional
         Start heading (deg); by default drawn uniformly per episode from the episode's stream.
 
@@ -156,7 +156,7 @@ class StartParams(Params):
 
 
 class EncounterParams(Params):
-    """What counts as an encounter with a landmark (spec §1.4), published for other modules.
+    """What counts as an encounter with a landmark (model.md §1.4), published for other modules.
 
     The arena does not use these itself: :meth:`synthant.arena.Arena.geometry` publishes them
     with the geometry, so the contextual module and the memory share one value.

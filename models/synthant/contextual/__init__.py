@@ -1,8 +1,8 @@
 r"""``synthant.contextual``: the DAC contextual layer and the Lévy search as a neurosim module.
 
 A thin wrapper around the two engine-free cores, :class:`synthant.memory.ContextualMemory`
-(STM, LTM, reliability, recall, memory answer; spec §1.5, §2) and
-:class:`synthant.levy.LevySearch` (spec §3). Each tick (``step``) the module decodes the
+(STM, LTM, reliability, recall, memory answer; docs/model.md §1.5, §2) and
+:class:`synthant.levy.LevySearch` (docs/model.md §3). Each tick (``step``) the module decodes the
 position (``hda_global``), turns each encounter the adaptive layer
 delivers into one memory event, runs the missing-landmark check, starts and steps the search,
 stores the run at feeder contact, and writes the target vectors that the arbitration circuit
@@ -88,7 +88,7 @@ Events (payload keys in brackets):
 * ``search_anchor`` (t since the search's start, x, y, cause);
 * ``sequence`` (uid, segments, x, y = G_goal), at feeder contact.
 
-Decisions (spec §10 asks for them to be explicit)
+Decisions (docs/model.md §10 asks for them to be explicit)
 -------------------------------------------------
 * **The encounter as the circuit gives it.** adaptive.yaml holds one encounter per pass on
   one hue channel (hysteresis, and a winner-take-all that blocks the two channels either

@@ -60,7 +60,7 @@ def encounter_at(channel: int, size: ArrayLike, bearing: ArrayLike, position: np
         ``encounter_bearing`` as ``(channels, sectors)``: the sector profile of each channel.
     position, heading : numpy.ndarray, float
         PI position and compass heading the onset image was seen from: p_obs = position +
-        ρ (cos, sin)(θ + β) (spec §1.4).
+        ρ (cos, sin)(θ + β) (docs/model.md §1.4).
     facts : ArenaFacts
         The arena's landmark radius and pixel width.
 

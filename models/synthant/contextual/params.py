@@ -25,10 +25,10 @@ class ContextualParams(Params):
     Attributes
     ----------
     memory : MemoryParams
-        The contextual memory (spec §1.5, §2, §10 defaults); its ``diagonal``, ``r_det`` and
+        The contextual memory (model.md §1.5, §2, §10 defaults); its ``diagonal``, ``r_det`` and
         ``hysteresis`` come from the arena and may not be set.
     search : LevyParams
-        The modified Lévy search (spec §3).
+        The modified Lévy search (docs/model.md §3).
     channels, sectors, hda_cells : int
         Sizes of the identity, bearing and HDA/compass ports (24, 36, 8).
     answer_angles, answer_distances : int

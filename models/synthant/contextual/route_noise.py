@@ -1,4 +1,4 @@
-r"""``synthant.route_noise``: Ornstein–Uhlenbeck noise on the commanded heading (spec §1.6).
+r"""``synthant.route_noise``: Ornstein–Uhlenbeck noise on the commanded heading (model.md §1.6).
 
 Route variability belongs to the steering, not to the memory: this module only publishes the
 noise angle n(t) as ``[cos n, sin n]``, and the steering circuit (``contextual.yaml``) turns the
@@ -39,7 +39,7 @@ class RouteNoiseParams(Params):
     tau : float
         Correlation time τ (s), 3.
     training_sigma_deg : float
-        σ in the first ``training_runs`` runs: 50 in experiment (a) (spec §10.2).
+        σ in the first ``training_runs`` runs: 50 in experiment (a) (docs/model.md §10.2).
     training_runs : int
         Number of training runs with ``training_sigma_deg`` (0: none).
     """

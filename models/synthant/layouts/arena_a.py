@@ -1,4 +1,4 @@
-"""Arena A (spec §4.1, §10.2): landmarks drawn alongside the nest -> feeder route."""
+"""Arena A (docs/model.md §4.1, §10.2): landmarks drawn alongside the nest -> feeder route."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from .resolved import Layout
 
 
 def arena_a(p: ArenaALayout, rng: np.random.Generator) -> Layout:
-    """Arena A: landmarks alongside the nest -> feeder route (spec §4.1 + §10.2)."""
+    """Arena A: landmarks alongside the nest -> feeder route (docs/model.md §4.1 + §10.2)."""
     nest = np.array(p.nest, dtype=float)
     a = math.radians(p.feeder_angle_deg)
     u = np.array([math.cos(a), math.sin(a)])

@@ -1,4 +1,4 @@
-"""Arena C (spec §4.3, §10.2): a corridor with wall blocks, a middle pair and end groups."""
+"""Arena C (model.md §4.3, §10.2): a corridor with wall blocks, a middle pair and end groups."""
 
 from __future__ import annotations
 

@@ -106,7 +106,7 @@ class ExplicitLayout(_ArenaBase):
 
 
 class ArenaALayout(_ArenaBase):
-    """Arena A of the landmark-stability experiment (``kind: A``, spec §4.1, §10.2).
+    """Arena A of the landmark-stability experiment (``kind: A``, docs/model.md §4.1, §10.2).
 
     Attributes
     ----------
@@ -162,7 +162,7 @@ class ArenaALayout(_ArenaBase):
 
 
 class ArenaCLayout(_ArenaBase):
-    """Arena C of the manipulation/restoration task (``kind: C``, spec §4.3, §10.2).
+    """Arena C of the manipulation/restoration task (``kind: C``, docs/model.md §4.3, §10.2).
 
     Attributes
     ----------
@@ -251,7 +251,7 @@ class ArenaCLayout(_ArenaBase):
 
 
 def _layout_tag(v: Any) -> str:
-    # ``kind`` may be omitted: arena A is the default layout (spec §4.1)
+    # ``kind`` may be omitted: arena A is the default layout (docs/model.md §4.1)
     if isinstance(v, dict):
         return str(v.get("kind", "A"))
     return str(getattr(v, "kind", "A"))

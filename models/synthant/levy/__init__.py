@@ -1,4 +1,4 @@
-r"""The modified Lévy-walk search of the contextual layer (spec §3), as a pure, engine-free core.
+r"""The modified Lévy-walk search of the contextual layer (model.md §3): a pure, engine-free core.
 
 Nothing here knows about neurosim's engine: the contextual module (``synthant.contextual``)
 calls :meth:`LevySearch.step` once per tick with plain numbers and writes the target vector of

@@ -1,4 +1,4 @@
-r"""Flight lengths of the Lévy walk: the truncated power law of eq. 11 (spec §3.2).
+r"""Flight lengths of the Lévy walk: the truncated power law of eq. 11 (docs/model.md §3.2).
 
 :func:`levy_lengths` draws lengths by inverse transform; :func:`levy_cdf`, :func:`levy_median`,
 :func:`levy_fisher_information` and :func:`levy_mle_mu` are the analytic law and its
@@ -24,7 +24,7 @@ def levy_lengths(
 
     Notes
     -----
-    P(l) ∝ l^{−μ} on [l_min, l_max]; by inverse transform with u ~ U(0, 1) (spec §3.2)::
+    P(l) ∝ l^{−μ} on [l_min, l_max]; by inverse transform with u ~ U(0, 1) (docs/model.md §3.2)::
 
         l = l_min · (1 − u·(1 − (l_min/l_max)^{μ−1}))^{−1/(μ−1)}
 

@@ -1,4 +1,4 @@
-"""The Lévy search's inputs and outputs: its parameters, commands and anchors (spec §3)."""
+"""The Lévy search's inputs and outputs: its parameters, commands and anchors (docs/model.md §3)."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ END_CONFIDENT, END_ODOUR, END_TIMEOUT, END_WINDOW_CAP = (
 
 
 class LevyParams(Params):
-    """Parameters of the modified Lévy search (spec §3, §10; defaults from the spec).
+    """Parameters of the modified Lévy search (docs/model.md §3, §10; defaults from the spec).
 
     Attributes
     ----------

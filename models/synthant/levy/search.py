@@ -1,4 +1,4 @@
-"""The modified Lévy search of spec §3.1 as a per-tick state machine (:class:`LevySearch`).
+"""The modified Lévy search of docs/model.md §3.1 as a per-tick state machine (:class:`LevySearch`).
 
 One class over one state (anchor, windows, flight, con), which every step reads and writes, so
 it stays whole (some 450 lines); the flight-length law and the parameters are apart.
@@ -26,7 +26,7 @@ from .params import (
 
 
 class LevySearch:
-    """The modified Lévy search of spec §3.1 as a per-tick state machine.
+    """The modified Lévy search of docs/model.md §3.1 as a per-tick state machine.
 
     Parameters
     ----------
@@ -115,7 +115,7 @@ class LevySearch:
         return None if self._flight is None else dict(self._flight)
 
     def theta_for(self, kind: Kind, confidence: float) -> float:
-        """θ (s) for a search of ``kind`` started with the violating landmark's r (spec §3.1).
+        """θ (s) for a search of ``kind`` started with the violating landmark's r (model.md §3.1).
 
         "High for a missing landmark, and linearly decreasing with the confidence in the
         landmark" for a low-confidence one: θ_lc·(1 − r/r_low), at least θ_floor.

@@ -1,4 +1,4 @@
-r"""The DAC contextual layer of the SyntheticAnt as a pure, engine-free core (spec §1.5, §2, §10).
+r"""The DAC contextual layer of the SyntheticAnt as an engine-free core (model.md §1.5, §2, §10).
 
 :class:`ContextualMemory` holds the short-term memory (STM, a ring buffer of segments), the
 long-term memory (LTM, a FIFO list of sequences), one reliability r and one retention time t_ret
@@ -20,7 +20,7 @@ Frames and vectors: ``p_obs``, ``G`` and every position are 2-vectors in the pat
 frame (nest at the origin). ``B`` is the local HDA set (N_h accumulator values), stored as is so
 that HDA sets can be added (:func:`hda_path`, :func:`synthant.popcode.decode_vector`).
 
-Decisions taken here (spec §1.5, §2.4, §2.6, §10):
+Decisions taken here (docs/model.md §1.5, §2.4, §2.6, §10):
 
 * Segments store the perceived landmark position P as well as G (F1). P is the expectation of
   eq. 12, the target of the missing check, and the start of every path vector V = P_goal − P_j,

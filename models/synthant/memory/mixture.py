@@ -1,4 +1,4 @@
-r"""The memory answer of eqs. 1-10: a mixture of path components on the (γ, ψ) grid (spec §2).
+r"""The memory answer of eqs. 1-10: a mixture of path components on the (γ, ψ) grid (model.md §2).
 
 Each component is one path vector V_i = [γ_i, ψ_i] with a weight (eq. 10) and the variances
 f1(r_i), f2(r_i) of eqs. 7-8; :func:`mixture_density` evaluates the mixture on an
@@ -54,7 +54,7 @@ class AnswerGrid:
 
     @classmethod
     def from_params(cls, p: MemoryParams) -> AnswerGrid:
-        """Grid of spec §2.4: γ every 1° in [0, 2π), ψ every 0.01·D in [0, D]."""
+        """Grid of docs/model.md §2.4: γ every 1° in [0, 2π), ψ every 0.01·D in [0, D]."""
         n_a = max(1, round(360.0 / p.angle_step_deg))
         step = p.distance_step * p.diagonal
         n_d = int(math.floor(p.distance_max / p.distance_step + 1e-9)) + 1

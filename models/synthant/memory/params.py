@@ -1,4 +1,4 @@
-"""Parameters of the contextual layer (spec §8 names, §10 defaults)."""
+"""Parameters of the contextual layer (docs/model.md §8 names, §10 defaults)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from neurosim.plugin import Params
 
 
 class MemoryParams(Params):
-    """Parameters of the contextual layer (keys as spec §8 names them; defaults with §10 applied).
+    """Parameters of the contextual layer (keys of model.md §8; defaults with §10 applied).
 
     Attributes
     ----------

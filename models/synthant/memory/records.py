@@ -1,4 +1,4 @@
-"""What the contextual memory stores and reports: segments, sequences, events, recalls (spec §1.5).
+"""What the contextual memory stores: segments, sequences, events and recalls (model.md §1.5).
 
 Plain dataclasses; the memory (:mod:`synthant.memory.store`) owns and mutates them, and
 :func:`hda_path` combines the stored HDA sets of Fig. 3C.
@@ -49,7 +49,7 @@ def hda_path(b_from: Sequence, j: int, b_to: Sequence, g: int, same: bool) -> np
 
 @dataclass
 class Segment:
-    """One segment: features, identity, HDA set, positions and DAC trigger (spec §1.5, F1).
+    """One segment: features, identity, HDA set, positions and DAC trigger (docs/model.md §1.5, F1).
 
     r and t_ret are per identity and live in the memory's tables (§1.5 default).
     """

@@ -1,4 +1,4 @@
-"""The contextual memory: STM, LTM, reliability, recall with chaining, the answer (spec §1.5).
+"""The contextual memory: STM, LTM, reliability, recall with chaining, the answer (model.md §1.5).
 
 One class over one state: its operations (events, the missing check, recall, paths, answer,
 checkpoints) all read and write the same tables, so it stays whole (some 450 lines); the
@@ -22,7 +22,7 @@ from .records import GOAL, EncounterResult, LTMSequence, Recalled, Segment, hda_
 
 
 class ContextualMemory:
-    """STM, LTM, per-identity reliability, recall with chaining, memory answer (spec §1.5, §2).
+    """STM, LTM, per-identity reliability, recall with chaining, memory answer (model.md §1.5, §2).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Reproduction of the paper's three experiments (spec §4, §10).
+"""Reproduction of the paper's three experiments (docs/model.md §4, §10).
 
 Per-seed runs, metrics, acceptance criteria and figures.
 
@@ -13,7 +13,7 @@ seed), ``metrics`` (traces reduced to per-seed metrics), ``acceptance`` (the cri
     package (the repository's ``systems/`` is installed as ``synthant.systems``, see
     :func:`synthant.paper.legs.experiment`), so the installed package needs no repository.
 ``criteria(per_seed) -> dict``
-    The experiment's acceptance criteria (spec §4, §10.3) over the list of per-seed metrics:
+    The experiment's acceptance criteria (model.md §4, §10.3) over the list of per-seed metrics:
     name -> :func:`synthant.paper.stats.criterion` record.
 ``figures(per_seed, outdir) -> list[Path]``
     The experiment's figures (PNG) written into ``outdir``.

@@ -1,4 +1,4 @@
-"""Statistics shared by the experiments: the "holds" rule of spec §4 and skewness.
+"""Statistics shared by the experiments: the "holds" rule of docs/model.md §4 and skewness.
 
 Spec §4: a criterion *holds* if it holds for the median over seeds and in at least 80 % of the
 seeds, unless stated otherwise.
@@ -63,7 +63,7 @@ def report(what: str, value: Any, holds: bool | None, **extra: Any) -> dict[str,
 
 
 def skewness(x: ArrayLike) -> float:
-    """Return the population skewness g1 = m3 / m2^(3/2) (spec §4.1); 0 for a constant sample."""
+    """Return the population skewness g1 = m3 / m2^(3/2) (model.md §4.1), 0 if constant."""
     x = np.asarray(x, dtype=float).ravel()
     if np.all(x == x[0]):  # exactly constant (rounding would leave m2 ~ 1e-34 otherwise)
         return 0.0

@@ -1,4 +1,4 @@
-"""Connectivity expansion: pattern × arborization → synapses, reproducing IQR (iqr.md §4).
+"""Connectivity expansion: pattern × arborization → synapses, reproducing IQR (docs/iqr.md §4).
 
 A connection is expanded in two stages, exactly as IQR's ``ClsFEConnection::calculateArbPattern``
 does:
@@ -19,7 +19,7 @@ round, see :class:`ArbRandom`), then one uniform per candidate cell for the
 ``initialization_probability`` test (none when p = 1, since the test cannot fail then). IQR
 used an unseeded global ``rand()``; only the distributions are reproduced, not the stream.
 
-Deviations from IQR, all where IQR crashes, hangs or reads garbage (``reference/iqr.md`` §8):
+Deviations from IQR, all where IQR crashes, hangs or reads garbage (``docs/iqr.md`` §8):
 a sub-population without cells, a region starting outside its group and ``ArbRandom`` with
 ``count`` above the group size raise :class:`~neurosim.errors.BuildError` (so does
 ``one_to_one``, not an IQR type, between groups of different sizes); a pair whose rounded end

@@ -1,4 +1,4 @@
-"""Arborizations (IQR §4.3, §11.4): the candidate cells around one end of each pattern pair.
+"""Arborizations (docs/iqr.md §4.3, §11.4): the candidate cells around one end of each pattern pair.
 
 IQR's ``rect``, ``ellipse``, their ``*_window`` differences, ``random`` and ``all``; each
 registers itself under its YAML name. :func:`~.expansion.expand` then applies the

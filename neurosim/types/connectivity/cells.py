@@ -1,4 +1,4 @@
-"""Cell sets (IQR §4.3, ``ClsTopologyRect::getPoints4Rect`` / ``getPoints4Ellipse``).
+"""Cell sets (docs/iqr.md §4.3, ``ClsTopologyRect::getPoints4Rect`` / ``getPoints4Ellipse``).
 
 The integer cells of IQR's rectangle and ellipse around real-valued centres, vectorised over
 all centres at once, and the membership tests the window arborizations subtract with. Used by

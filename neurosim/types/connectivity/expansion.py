@@ -32,7 +32,7 @@ class Synapses:
         int64 (n,) target cell index.
     dist : numpy.ndarray
         float64 (n,) distance from the arborized cell to the real projection point,
-        on unwrapped coordinates (IQR §4.3); the input of the delay and attenuation functions.
+        on unwrapped coordinates (iqr.md §4.3); the input of the delay and attenuation functions.
     """
 
     pre: np.ndarray

@@ -1,4 +1,4 @@
-"""Patterns (IQR §4.2, §11.3): the ordered (source point, target point) pairs of a connection.
+"""Patterns (iqr.md §4.2, §11.3): the ordered (source point, target point) pairs of a connection.
 
 IQR's ``mapped``, ``foreach`` and ``tuples``, plus ``one_to_one`` and ``all_to_all``; each
 registers itself under its YAML name.

@@ -1,4 +1,4 @@
-"""Sub-populations (IQR §4.1): the cells one side of a pattern selects.
+"""Sub-populations (docs/iqr.md §4.1): the cells one side of a pattern selects.
 
 The YAML forms (``all``, ``{region: ...}``, ``{points: ...}``) as parameter models, and
 :func:`resolve`, which turns one into the group's cells plus the box IQR's mapping uses.
@@ -46,7 +46,7 @@ class MappedSubPopulation(BaseParams):
     YAML forms: ``all`` (IQR ``<All/>``) or ``{region: [xstart, ystart, width, height]}``
     (IQR ``<Region>``, 1-based start, all four >= 1).
 
-    Semantics (IQR §4.1, ``checkNfixPatternBoundaries``): a region overhanging the right or
+    Semantics (docs/iqr.md §4.1, ``checkNfixPatternBoundaries``): a region overhanging the right or
     bottom edge is shifted back in (``xstart = W - width + 1``), and shrunk to the group when it
     is wider (``xstart = 1, width = W``); y likewise. A region that *starts* outside the group
     is a :class:`~neurosim.errors.BuildError`. Cells are listed row-major.

@@ -1,9 +1,9 @@
 """Built-in neuron types: IQR's five standard neurons, equation for equation.
 
 Every type reproduces the update of the IQR source (``StandardTypes/Neurons/*.cpp``, summarised
-in ``reference/iqr.md`` §2 and §11.1) as a vectorised step over all cells of a group. The group
+in ``docs/iqr.md`` §2 and §11.1) as a vectorised step over all cells of a group. The group
 operation writes the raw summed inputs E, I and Mod into the states ``exc_in``, ``inh_in`` and
-``mod_in`` before each call (IQR §2.0); types with gains then overwrite ``exc_in`` and
+``mod_in`` before each call (docs/iqr.md §2.0); types with gains then overwrite ``exc_in`` and
 ``inh_in`` with the gained values, as IQR does, so that recorded inputs show the gain.
 
 Random masks follow IQR's ``fillProbabilityMask``: m_i = [u_i ≥ 1 − P] with u = ``rng.random(N)``

@@ -80,10 +80,10 @@ def make_mask(
 
 
 def make_integrate(p: MembraneParams, e: np.ndarray, i: np.ndarray, v: np.ndarray) -> Step:
-    """Return the membrane update shared by Linear threshold, I&F and Sigmoid (IQR §2.1 1–2).
+    """Return the membrane update shared by Linear threshold, I&F and Sigmoid (iqr.md §2.1 1–2).
 
     v ← persistence·v + exc_gain·E − inh_gain·I, then the optional clip. The gained inputs are
-    written back into ``exc_in``/``inh_in`` (IQR §2.0). The operations run in IQR's order,
+    written back into ``exc_in``/``inh_in`` (docs/iqr.md §2.0). The operations run in IQR's order,
     ((vmPrs·v) + gE·E) − gI·I, so results match IQR to the last bit.
     """
     ge, gi, prs = p.exc_gain, p.inh_gain, p.persistence

@@ -36,7 +36,7 @@ __all__ = [
 
 @NEURONS.register("linear_threshold")
 class LinearThreshold(NeuronType):
-    r"""Linear threshold neuron (IQR ``neuronLinearThreshold``, iqr.md §2.1).
+    r"""Linear threshold neuron (IQR ``neuronLinearThreshold``, docs/iqr.md §2.1).
 
     The output is graded and equals the membrane potential when it reaches the threshold.
 
@@ -92,7 +92,7 @@ class LinearThreshold(NeuronType):
 
 @NEURONS.register("integrate_fire")
 class IntegrateFire(NeuronType):
-    r"""Integrate & fire neuron (IQR ``neuronIntegrateFire``, iqr.md §2.2).
+    r"""Integrate & fire neuron (IQR ``neuronIntegrateFire``, docs/iqr.md §2.2).
 
     Notes
     -----
@@ -173,7 +173,7 @@ class IntegrateFire(NeuronType):
 
 @NEURONS.register("random_spike")
 class RandomSpike(NeuronType):
-    r"""Random spike source (IQR ``neuronRandomSpike``, iqr.md §2.3).
+    r"""Random spike source (IQR ``neuronRandomSpike``, docs/iqr.md §2.3).
 
     Notes
     -----
@@ -223,7 +223,7 @@ class RandomSpike(NeuronType):
 
 @NEURONS.register("sigmoid")
 class Sigmoid(NeuronType):
-    r"""Sigmoid neuron (IQR ``neuronSigmoid``, iqr.md §2.4).
+    r"""Sigmoid neuron (IQR ``neuronSigmoid``, docs/iqr.md §2.4).
 
     Notes
     -----
@@ -279,7 +279,7 @@ class Sigmoid(NeuronType):
 
 @NEURONS.register("pyramidal_apical_shunt")
 class PyramidalApicalShunt(NeuronType):
-    r"""Pyramidal cell with apical shunt (IQR ``neuronPyramidApicalShunt``, iqr.md §2.5).
+    r"""Pyramidal cell with apical shunt (IQR ``neuronPyramidApicalShunt``, docs/iqr.md §2.5).
 
     Meant to be paired with the ``apical_shunt`` synapse, whose feedback reads ``shunt``.
 

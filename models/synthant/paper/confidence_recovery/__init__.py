@@ -1,4 +1,4 @@
-r"""Experiment (b): confidence recovery versus search intensity θ (spec §4.2, Fig. 7; §10.3).
+r"""Experiment (b): confidence recovery versus search intensity θ (model.md §4.2, Fig. 7; §10.3).
 
 Protocol per seed (``systems/experiments/confidence_recovery.yaml``, arena C of experiment (c)):
 

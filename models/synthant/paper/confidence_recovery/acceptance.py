@@ -1,4 +1,4 @@
-"""Experiment (b) acceptance criteria b1 and b2 (spec §4.2, §10.3) over the per-seed results."""
+"""Experiment (b) acceptance criteria b1 and b2 (model.md §4.2, §10.3) over the per-seed results."""
 
 from __future__ import annotations
 
@@ -96,7 +96,7 @@ def _b2(per_seed: list[dict[str, Any]], case: str, reading: str) -> dict[str, An
 
 
 def criteria(per_seed: list[dict[str, Any]]) -> dict[str, Any]:
-    """b1 and b2 (spec §4.2, §10.3) for every case × reading of θ.
+    """b1 and b2 (docs/model.md §4.2, §10.3) for every case × reading of θ.
 
     ``b1`` is the spec's scenario (low-confidence case, θ as dwell time, §3.1); the other
     combinations are reported as ``b1[case/reading]``. ``b2`` is reported, not required

@@ -1,4 +1,4 @@
-"""Experiment (a): landmark stability learning (spec §4.1, Table I, Fig. 6; corrections §10).
+"""Experiment (a): landmark stability learning (model.md §4.1, Table I, Fig. 6; corrections §10).
 
 Protocol (``systems/experiments/landmark_stability.yaml``): training runs without manipulation
 until all ten landmarks have been met (at least 10 runs, at most 20, §4.1 step 1), then 10 test

@@ -1,4 +1,4 @@
-"""Experiment (a) acceptance criteria a1-a6 (spec §4.1, §10.3) over the per-seed metrics."""
+"""Experiment (a) acceptance criteria a1-a6 (model.md §4.1, §10.3) over the per-seed metrics."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ def _within(m: dict, k: str) -> float:
 
 
 def criteria(per_seed: list[dict[str, Any]]) -> dict[str, Any]:
-    """Criteria a1-a6 of spec §4.1 (with the §10.3 tie rule for a1)."""
+    """Criteria a1-a6 of docs/model.md §4.1 (with the §10.3 tie rule for a1)."""
     r10 = [_r(m, STABLE) for m in per_seed]
     top = [float(_r(m, STABLE) > max(_unstable(m))) for m in per_seed]  # a tie is a failure
     uns_max = [max(_unstable(m)) for m in per_seed]

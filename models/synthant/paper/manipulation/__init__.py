@@ -1,4 +1,4 @@
-"""Experiment (c): the manipulation / restoration task (spec §4.3, Figs. 8-9, §10.2-10.3).
+"""Experiment (c): the manipulation / restoration task (docs/model.md §4.3, Figs. 8-9, §10.2-10.3).
 
 ``run_seed`` runs ``systems/experiments/manipulation.yaml`` for one seed (25 runs nest ->
 feeder in arena C; run 22 without the middle pair M1, M2, runs 23-25 with it restored) and

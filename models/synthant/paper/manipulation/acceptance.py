@@ -1,4 +1,4 @@
-"""Experiment (c) acceptance criteria c1-c7 (spec §4.3, §10.3) over the per-seed metrics."""
+"""Experiment (c) acceptance criteria c1-c7 (model.md §4.3, §10.3) over the per-seed metrics."""
 
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ def ratio(a: float, b: float) -> float:
 
 
 def criteria(per_seed: Sequence[dict]) -> dict[str, dict]:
-    """Evaluate the acceptance criteria c1-c7 of spec §4.3 with the §10.3 corrections.
+    """Evaluate the acceptance criteria c1-c7 of docs/model.md §4.3 with the §10.3 corrections.
 
     Parameters
     ----------

@@ -16,7 +16,7 @@ import numpy as np
 from ..stats import finite_or_none
 
 ARENA = "arena"
-ROI_RADIUS = 0.35  # m, spec §4.3
+ROI_RADIUS = 0.35  # m, docs/model.md §4.3
 BASELINE_RUNS = 5  # runs 17..21 before the manipulation at 22
 
 

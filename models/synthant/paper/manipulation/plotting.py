@@ -11,7 +11,7 @@ import numpy as np
 from .acceptance import at_run, ratio
 from .metrics import ARENA
 
-DENSITY_BIN = 0.05  # m, spec §4.3 density maps
+DENSITY_BIN = 0.05  # m, docs/model.md §4.3 density maps
 DENSITY_SIGMA = 0.10  # m
 
 
@@ -91,7 +91,7 @@ def figure8(rec: dict, path: Path) -> Path:
             ax.set_visible(False)
             continue
         dens, xe, ye = density_grid(p[:, :2], geom.size, bins=bins, sigma=DENSITY_SIGMA)
-        # unit sum (spec §4.3) rather than the plot kind's density in 1/m^2
+        # unit sum (docs/model.md §4.3) rather than the plot kind's density in 1/m^2
         mass = dens * (xe[1] - xe[0]) * (ye[1] - ye[0])
         im = ax.imshow(mass.T, origin="lower", extent=(xe[0], xe[-1], ye[0], ye[-1]),
                        cmap="magma", interpolation="nearest", zorder=1)

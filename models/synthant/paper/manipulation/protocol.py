@@ -11,7 +11,7 @@ from .metrics import trace_metrics
 
 #: the experiment's system file, ``systems/experiments/<NAME>.yaml`` (normative name)
 NAME = "manipulation"
-#: full protocol (spec §4.3): manipulation at run 22, restoration from 23, 25 runs
+#: full protocol (docs/model.md §4.3): manipulation at run 22, restoration from 23, 25 runs
 FULL = {"runs": 25, "remove_run": 22, "restore_run": 23}
 #: shortened protocol for the test suite: 6 short runs, remove at 4, restore at 5
 QUICK = {"runs": 6, "remove_run": 4, "restore_run": 5}
