@@ -15,7 +15,7 @@ from ..levy import LevySearch
 from ..memory import AnswerGrid, ContextualMemory, EncounterResult, MemoryParams, mixture_density
 from ..popcode import decode_angle, decode_vector, vector_code
 from .encounter import Encounter, encounter_at
-from .params import ContextualParams
+from .params import ARENA_FACTS, ContextualParams
 
 #: ``behaviour`` cells (contextual.yaml) in order, and the ``mode`` code recorded for each
 BEHAVIOURS = ("avoid", "feeder_approach", "search", "memory", "vector", "explore")
@@ -191,8 +191,9 @@ class Contextual(Module):
         return {"mode": self.mode, "position": self.position}
 
     def trace_attrs(self) -> dict[str, Any]:
-        """Channel labels and hues, the axes of the ``answer`` grid, the mode labels."""
+        """Channel labels and hues, the answer grid's axes, mode labels, the arena facts used."""
         nc = self.params.channels
+        m = self.memory_params
         return {
             "landmark_ids": list(self.column_ids),
             "landmark_channels": list(self.columns),
@@ -201,6 +202,9 @@ class Contextual(Module):
             "answer_distances": self.grid.psi.tolist(),
             "mode_labels": [BEHAVIOURS[MODE_CODES.index(float(c))]
                             for c in range(len(BEHAVIOURS))],
+            # the arena's geometry as the memory used it, so an analysis of the trace needs no
+            # second copy of it (the readout's grid scales with the diagonal)
+            **{f"memory_{k}": float(getattr(m, k)) for k in ARENA_FACTS},
         }
 
     def dataset_attrs(self) -> dict[str, dict[str, Any]]:

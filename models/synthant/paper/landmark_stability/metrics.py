@@ -11,6 +11,7 @@ import numpy as np
 from neurosim.trace import Trace
 
 from ...contextual import ContextualParams
+from ...contextual.params import ARENA_FACTS
 from ...memory import AnswerGrid, MemoryParams, components_from, mixture_density, sample_distance
 from ..stats import skewness
 
@@ -28,7 +29,9 @@ def episode_rows(legs: list[Path]) -> dict[str, Any]:
     with Trace(legs[0]) as t:  # the legs share the system: its names, arena and memory
         ids = list(t.dataset_attrs("/modules/contextual/reliability")["landmark_ids"])
         attrs = t.dataset_attrs("/modules/arena")
-        params = ContextualParams.model_validate(_contextual_params(t)).memory
+        used = t.dataset_attrs("/modules/contextual")  # the arena facts the memory used
+        params = ContextualParams.model_validate(_contextual_params(t)).memory.model_copy(
+            update={k: float(used[f"memory_{k}"]) for k in ARENA_FACTS})
         dt = t.dt
     data: dict[str, list] = {k: [] for k in _EPISODE_DATA}
     outcome, ticks, violating = [], [], []
