@@ -237,9 +237,9 @@ def test_flush_by_time(tmp_path):
     now = [100.0]
     src = np.zeros(4)
     rec = Recorder(
-        tmp_path / "t.h5", {}, [Series("groups/g/act", src)], flush_seconds=1.0, background=False
+        tmp_path / "t.h5", {}, [Series("groups/g/act", src)], flush_seconds=1.0,
+        background=False, clock=lambda: now[0],
     )
-    rec._clock = lambda: now[0]
     rec.open()
 
     def on_disk():
@@ -534,6 +534,7 @@ def test_writer_errors_surface_as_simulation_errors(tmp_path, monkeypatch):
         def broken(stream, rows):
             raise OSError("disk full")
 
+        # fault injection: no public way makes a dataset append fail inside the writer
         monkeypatch.setattr(record_module._Stream, "append", broken)
         rec.record(0)
         with pytest.raises(SimulationError, match="disk full"):

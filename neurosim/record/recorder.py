@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -59,6 +59,9 @@ class Recorder:
     outcome_bytes, kind_bytes, payload_bytes : int
         Widths of the fixed-length UTF-8 fields of ``/episodes`` and ``/events``. Longer values
         raise ``ValueError`` when they are passed in.
+    clock : callable
+        Wall clock in seconds that times ``flush_seconds`` (default ``time.monotonic``); a
+        fake clock makes the flush interval testable without waiting.
 
     Attributes
     ----------
@@ -100,6 +103,7 @@ class Recorder:
         outcome_bytes: int = 32,
         kind_bytes: int = 64,
         payload_bytes: int = 2048,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.path = Path(path)
         self.attrs = dict(attrs)
@@ -134,7 +138,7 @@ class Recorder:
         n_blocks = 2 if self.background else 1
         self.buffer_nbytes = n_blocks * row_bytes * self.block_rows
 
-        self._clock = time.monotonic  # an attribute so tests can substitute a fake clock
+        self._clock = clock
         self._writer: _BlockWriter | None = None  # from open() on
         self._recording = False
         self._closed = False
