@@ -194,19 +194,28 @@ def test_proximity_reads_known_wall_distance():
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_proximity_agrees_with_pymunk_segment_queries(seed):
-    m, outs, _ = make(arena={"kind": "C"}, seed=seed)
+def test_proximity_agrees_with_pymunk_segment_queries(seed, tmp_path):
+    free, _, _ = make(arena={"kind": "C"}, seed=seed)
     rng = np.random.default_rng(seed)
     mask = pymunk.ShapeFilter(mask=CAT_WALL | CAT_LANDMARK | CAT_OBSTACLE)
     r, rng_ = 0.035, 0.10
-    angles = np.deg2rad(m.params.proximity.angles_deg)
-    checked = 0
-    while checked < 40:
+    poses = []
+    while len(poses) < 40:
         x, y, th = rng.uniform(0.05, 2.95), rng.uniform(0.05, 1.15), rng.uniform(-3, 3)
-        if m.world.space.point_query((x, y), r, pymunk.ShapeFilter(mask=mask.mask)):
-            continue  # the robot would overlap something
-        m.world.set_pose(x, y, th)
-        m._sense(x, y, th, x, y, th)
+        if not free.world.space.point_query((x, y), r, mask):  # else the robot would overlap
+            poses.append((x, y, th))
+    # the replay puts the robot at one pose per tick; the same seed builds the same layout
+    write_track(tmp_path / "poses.csv", [(k * DT, *p) for k, p in enumerate(poses)])
+    m, outs, _ = make(arena={"kind": "C"}, seed=seed, replay=str(tmp_path / "poses.csv"),
+                      end_on_goal=False)
+    np.testing.assert_array_equal(m.layout.positions, free.layout.positions)
+    angles = np.deg2rad(m.params.proximity.angles_deg)
+    seen = 0
+    for tick, pose in enumerate(poses):
+        if tick:
+            m.step({"motor": np.zeros(4)}, outs)
+        x, y, th = (float(v) for v in m.pose)
+        assert (x, y) == pytest.approx(pose[:2], abs=1e-9)
         for k, a in enumerate(angles):
             u = (math.cos(th + a), math.sin(th + a))
             start = (x + r * u[0], y + r * u[1])
@@ -214,7 +223,8 @@ def test_proximity_agrees_with_pymunk_segment_queries(seed):
             hit = m.world.space.segment_query_first(start, end, 0.0, mask)
             expected = 0.0 if hit is None else 1.0 - hit.alpha
             assert outs["proximity"][k] == pytest.approx(expected, abs=1e-6)
-        checked += 1
+        seen += bool(outs["proximity"].any())
+    assert seen >= 5  # enough poses near a wall, landmark or obstacle to compare depths
 
 
 def test_camera_sees_landmark_ahead_with_its_hue():
