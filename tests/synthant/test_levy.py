@@ -76,7 +76,10 @@ def test_sampler_bounds_and_scalar():
     assert x.min() >= 0.05 and x.max() <= 1.5
     # the support is filled to both ends
     assert x.min() < 0.0501 and x.max() > 1.45
-    assert isinstance(levy_lengths(rng), float)
+    # without n: one length, the inverse transform of one uniform (μ = 2 closed form)
+    u = np.random.default_rng(4).random()
+    one = levy_lengths(np.random.default_rng(4))
+    assert np.shape(one) == () and one == pytest.approx(0.05 / (1.0 - u * (1.0 - 0.05 / 1.5)))
     for mu in (1.0, 1.5, 3.0):
         y = levy_lengths(rng, 10_000, mu=mu, l_min=0.1, l_max=2.0)
         assert y.min() >= 0.1 and y.max() <= 2.0
@@ -337,7 +340,10 @@ def test_unreachable_anchor_times_out():
     assert [c.phase for c in cmds].count("walk") == pytest.approx(1.0 / DT, abs=2)
     assert all(c.phase == "transit" for c in cmds[int(1.1 / DT):])
     # the next transit, 0.6 m, gets proportionally longer: 2·0.6/0.15 = 8 s
-    assert s._transit_timeout == pytest.approx(2 * 0.6 / 0.15)
+    pinned(s, (1.0, 0.0), int(8.5 / DT))
+    a = s.anchors
+    assert [e.cause for e in a[2:]] == ["unreachable", "unreachable"]
+    assert a[3].t - a[2].t == pytest.approx(2 * 0.6 / 0.15, abs=2 * DT)
 
 
 def test_reachable_anchor_is_reached_by_transit():
@@ -368,14 +374,15 @@ def test_tether_direction_within_45_deg():
     s = LevySearch(LevyParams(T_search_max=1e9), np.random.default_rng(3))
     s.start((0.0, 0.0), "missing", 0.1, theta=1e9)
     s.step((0.0, 0.0), dt=DT)  # the window starts at the anchor
+    # an AVOID tick truncates the flight, so the next tick draws a new one where the robot is
     for _ in range(200):
-        s._flight = None
+        s.step((1.0, 1.0), dt=DT, avoiding=True)
         s.step((1.0, 1.0), dt=DT)  # beyond R_t: bearing to i is −135°
         d = (s.flight["direction"] - math.radians(-135) + math.pi) % (2 * math.pi) - math.pi
         assert abs(d) <= math.radians(45) + 1e-12
     dirs = []
     for _ in range(2000):
-        s._flight = None
+        s.step((0.1, 0.0), dt=DT, avoiding=True)
         s.step((0.1, 0.0), dt=DT)  # inside R_t: uniform on [0, 2π)
         dirs.append(s.flight["direction"])
     assert stats.kstest(np.array(dirs) / (2 * math.pi), "uniform").pvalue > 0.01
@@ -471,8 +478,9 @@ def test_state_round_trip_continues_identically():
     np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(a, c)
     assert s.anchors == clone.anchors and s.lc_started == clone.lc_started == 1
-    # the snapshot was not aliased by the live object's progress
-    assert snap["fields"]["_t"] < s._t
+    # the snapshot was not aliased by the live objects' progress: it still continues the same
+    d, _ = unicycle(LevySearch.from_state(snap), (x, y), h, 900)
+    np.testing.assert_array_equal(a, d)
 
 
 def test_load_state_keeps_the_receivers_parameters():
