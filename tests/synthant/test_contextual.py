@@ -458,7 +458,7 @@ processes:
   test:
     module:
       type: synthant.contextual
-      params: {{memory: {{lambda: 2.0}}, search: {{eps: 0.6}}}}
+      params: {{memory: {{lambda: 3.0}}, search: {{eps: 0.7}}}}
       inputs: {{encounter_id: encounter_id, encounter_size: encounter_size,
                encounter_bearing: encounter_bearing, onset_compass: compass,
                onset_hda_global: hda_global, behaviour: behaviour,
@@ -492,8 +492,9 @@ processes:
 def test_builds_in_a_yaml_system_with_checked_port_sizes():
     sim = Simulator(build(neurosim.loads(SYSTEM.format(dt=DT, sectors=36))))
     mod = sim.built.modules["test"].module
-    assert isinstance(mod, Contextual)
     sim.run(5)
+    # the YAML's parameters (not the defaults, 2.0 and 0.6) reached the built module
+    assert (mod.memory.p.lambda_, mod.search.params.eps) == (3.0, 0.7)
     assert mod.recordables()["mode"][0] == 0.0
     with pytest.raises(BuildError, match="bearing"):
         build(neurosim.loads(SYSTEM.format(dt=DT, sectors=35)))
@@ -523,4 +524,6 @@ def test_a_missing_landmark_during_a_search_updates_its_con():
         d.step((x, 0.2), 0.0)
     assert [m["id"] for m in d.events("missing")] == [LM, LM + 6]
     assert len(d.events("search")) == 1  # no nested search: the second only updates con
-    assert [r for _, r in d.mod.search._events] == pytest.approx([math.exp(-2.0)] * 2)
+    events = d.mod.search.events  # both enter the search's con
+    assert [k for k, _ in events] == [LM, LM + 6]
+    assert [r for _, r in events] == pytest.approx([math.exp(-2.0)] * 2)

@@ -260,6 +260,19 @@ def test_con_distinct_mode_counts_identities_once():
     s.step((1.0, 0.0), confidence=[0.5], ids=["M1"], dt=DT)  # M1's newest r replaces 0.2
     assert s.con == pytest.approx(0.7)  # mean(0.5, 0.9) > ε
     assert not s.active and s.last_ended == "confident"
+    # every event is kept, oldest (the seed r*) first; only con counts identities once
+    assert s.events == [("M1", 0.2), ("L1", 0.9), ("L1", 0.9), ("M1", 0.5)]
+
+
+def test_events_without_identities_are_anonymous_and_end_with_the_next_start():
+    s = LevySearch(LevyParams(), np.random.default_rng(0))
+    s.start((1.0, 0.0), "low_confidence", 0.2)
+    s.step((1.0, 0.0), confidence=[0.3, 0.4], dt=DT)
+    assert s.events == [(("#", 0), 0.2), (("#", 1), 0.3), (("#", 2), 0.4)]
+    s.stop()
+    assert len(s.events) == 3  # the last search's, until the next one starts
+    s.start((1.0, 0.0), "missing", 0.1, landmark="L2")
+    assert s.events == [("L2", 0.1)]
 
 
 def test_no_con_updates_in_transit():

@@ -90,6 +90,14 @@ class LevySearch:
         return self._con
 
     @property
+    def events(self) -> list[tuple[Any, float]]:
+        """The ``(identity, r)`` events con averages (current or last search), oldest first.
+
+        Anonymous events have keys ``("#", n)``; the search's seed r* is the first event.
+        """
+        return list(self._events)
+
+    @property
     def anchor(self) -> np.ndarray | None:
         """The current anchor i (PI frame), or None before the first search."""
         return None if self._anchor is None else np.array(self._anchor)
