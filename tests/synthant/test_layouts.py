@@ -28,8 +28,10 @@ def explicit(**kw):
 
 
 def test_kind_defaults_to_arena_a_and_extra_keys_are_rejected():
-    assert isinstance(ADAPTER.validate_python({}), Lm.ArenaALayout)
-    assert isinstance(ADAPTER.validate_python({"width": 3.0}), Lm.ArenaALayout)
+    # pydantic equality: the same model class with the same field values
+    assert ADAPTER.validate_python({}) == Lm.ArenaALayout()
+    assert ADAPTER.validate_python({}).kind == "A"
+    assert ADAPTER.validate_python({"width": 3.5}) == Lm.ArenaALayout(width=3.5)
     with pytest.raises(ValidationError):
         ADAPTER.validate_python({"kind": "A", "landmark_count": 3})
     with pytest.raises(ValidationError):

@@ -113,13 +113,18 @@ def test_quick_reproduction_writes_results_and_figures(root, tmp_path):
     assert res["errors"] == []
     names = {"a": {"a1", "a2", "a3", "a4", "a5", "a6"}, "b": {"b1", "b2"},
              "c": {"c1", "c2", "c3", "c4", "c5", "c6t", "c7"}}
+    rows = (out / "results.md").read_text().splitlines()[2:]  # below the table's header
+    verdicts = {r.split("|")[1].strip(): r.split("|")[-2].strip() for r in rows}
     for exp, want in names.items():
         crit = res["experiments"][exp]["criteria"]
         assert {k.split("[")[0].split("_")[0] for k in crit} >= want
-        assert all(isinstance(c["holds"], bool) or c["holds"] is None for c in crit.values())
+        for name, c in crit.items():
+            # the table shows the JSON's verdict; one that holds holds in >= 80 % of the seeds
+            assert verdicts[name] == {True: "yes", False: "no", None: "—"}[c["holds"]], name
+            assert not (c["holds"] and c.get("share", 1.0) < 0.8), name
         for fig in res["experiments"][exp]["figures"]:
             assert (out / fig).stat().st_size > 0
-    assert "| a1 |" in (out / "results.md").read_text()
+    assert len(verdicts) == sum(len(e["criteria"]) for e in res["experiments"].values())
     seed = json.loads((out / "a" / "seed_1.json").read_text())
     assert seed["n_train"] == 3 and len(seed["run_seconds"]) == 5
     # a second call finds every seed done and only rewrites the results

@@ -106,7 +106,11 @@ def test_criteria_hold_on_a_constructed_good_set():
         assert c[k]["holds"], k
     assert c["c1"]["value"] == pytest.approx(4.0)
     assert c["c4"]["trend_monotone"]
-    assert all(isinstance(v["what"], str) and v["what"] for v in c.values())
+    # the statements name the protocol's runs (manipulation 22, restoration 23, last 25)
+    assert c["c1"]["what"] == "TRT(22) / baseline >= 2 (rise at manipulation)"
+    assert c["c2"]["what"] == "TRT(23) / TRT(22) < 1 (fall at restoration)"
+    assert c["c4"]["what"].startswith("TRT(25) / TRT(23) < 1")
+    assert all(v["what"].strip() for v in c.values())
     json.dumps(c)  # JSON-able
 
 
