@@ -1,7 +1,7 @@
 """Plugin neuron types of the SyntheticAnt, for what IQR's standard types cannot express.
 
 * ``synthant.accumulator``: a perfect integrator with a reset gate, the heading-direction
-  accumulator (HDA) cell of spec §1.3 (Kubie & Fenton's accumulating head-direction cell).
+  accumulator (HDA) cell of docs/model.md §1.3 (Kubie & Fenton's accumulating head-direction cell).
 * ``synthant.product``: multiplicative gain modulation, act = gain · E · Mod, the operation of
   the central-complex steering cells (CPU1 = CPU4 × TB1 in Stone et al. 2017) that turns a
   target-vector population and the compass into a turn command.
@@ -14,7 +14,8 @@ from typing import ClassVar
 import numpy as np
 from pydantic import Field
 
-from neurosim.plugin import NEURONS, NeuronType, Params, Real, Step
+from neurosim.plugin import NEURONS, NeuronType, Real, Step
+from neurosim.plugin import Params as BaseParams
 
 
 @NEURONS.register("synthant.accumulator")
@@ -35,7 +36,7 @@ class Accumulator(NeuronType):
     cancels because Σ_j u_j = 0).
     """
 
-    class Params(Params):
+    class Params(BaseParams):
         """Parameters of ``synthant.accumulator``."""
 
         exc_gain: Real = Field(1.0, description="gain of the excitatory (integrated) input")
@@ -46,8 +47,9 @@ class Accumulator(NeuronType):
     feedback: ClassVar[tuple[str, ...]] = ("act",)
 
     @staticmethod
-    def make_step(p: Params, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
+    def make_step(p: BaseParams, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
         """Bind the state arrays and return the in-place update."""
+        assert isinstance(p, Accumulator.Params)  # the build validated p with this model
         e, i, m, a = s["exc_in"], s["inh_in"], s["mod_in"], s["act"]
         ge, gi, level = p.exc_gain, p.inh_gain, p.reset_level
         reset = np.empty(a.shape[0], dtype=bool)
@@ -77,10 +79,11 @@ class Product(NeuronType):
         a_i(t) = v_i(t) if v_i(t) ≥ threshold, else 0
 
     With a target population t_j on E and the compass population shifted by a quarter turn on
-    Mod, Σ_j a_j ∝ sin(φ_target − θ): the left-turn drive of the steering primitive (spec §1.2).
+    Mod, Σ_j a_j ∝ sin(φ_target − θ): the left-turn drive of the steering
+    primitive (docs/model.md §1.2).
     """
 
-    class Params(Params):
+    class Params(BaseParams):
         """Parameters of ``synthant.product``."""
 
         gain: Real = Field(1.0, description="scale of the product")
@@ -90,8 +93,9 @@ class Product(NeuronType):
     feedback: ClassVar[tuple[str, ...]] = ("act",)
 
     @staticmethod
-    def make_step(p: Params, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
+    def make_step(p: BaseParams, s: dict[str, np.ndarray], rng: np.random.Generator) -> Step:
         """Bind the state arrays and return the in-place update."""
+        assert isinstance(p, Product.Params)  # the build validated p with this model
         e, i, m, v, a = s["exc_in"], s["inh_in"], s["mod_in"], s["vm"], s["act"]
         gain, th = p.gain, p.threshold
         fire = np.empty(a.shape[0], dtype=bool)
