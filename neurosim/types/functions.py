@@ -22,6 +22,9 @@ Delay parameters are integers in [0, 1000] as in IQR, so truncation and rounding
 for computed values. Each type has three parameter models: ``DelayParams`` and
 ``AttenuationParams`` with IQR's ranges for that role, and ``Params`` accepting either (the
 union of the ranges), which :func:`delays` and :func:`gains` re-validate for their role.
+
+The five types, their role models and the two conversions stay in one file (some 400 lines):
+they are one table of semantics, read side by side.
 """
 
 from __future__ import annotations
