@@ -155,7 +155,21 @@ def cmd_run(args: argparse.Namespace) -> int:
         where = f" -> {out}" if out else ""
         print(f"{spec.name}: {sim.tick} ticks, {episode_summary(e[3] for e in sim.episodes)}"
               f"{where}")
+        if len(sim.episodes) > 1:  # how long each run took shows what the system learned
+            print(episode_durations(sim.episodes, spec.dt))
+        if out:
+            print(f"inspect: neurosim inspect {out}; plot: neurosim plot {out} --kind KIND "
+                  "(neurosim plot --help lists the kinds)")
     return 0
+
+
+def episode_durations(episodes: Iterable[tuple[int, int, int, str]], dt: float) -> str:
+    """Return each episode's duration in seconds: ``"duration per episode (s): 77.2 16.4 ..."``.
+
+    An episode runs from its ``start_tick`` to its ``end_tick`` inclusive.
+    """
+    return "duration per episode (s): " + " ".join(f"{(end - start + 1) * dt:.1f}"
+                                    for _, start, end, _ in episodes)
 
 
 def _advance(bar: Any) -> Callable[[int], None]:

@@ -1,30 +1,27 @@
-# The SyntheticAnt (Mathews et al.; described in docs/model.md): body and world, reactive and
-# adaptive layers and path integration. The contextual layer (memory, expectation
-# reinforcement, Lévy search) comes on top of these in systems/experiments/.
+# The SyntheticAnt (Mathews et al.; docs/model.md): the whole ant, its body and reactive and
+# adaptive layers (systems/synthant/body.yaml) with the contextual layer on top
+# (systems/synthant/contextual.yaml: STM/LTM memory, the memory answer of eqs. 1-10, expectation
+# reinforcement of landmark reliability, the modified Lévy search).
 #
-#   neurosim run systems/synthant.yaml          # forages for 5 runs in arena A
+# Ten foraging runs nest -> feeder in arena A: the first explores with an empty memory (up to
+# 3000 s, docs/model.md §10.1), later runs are guided by what it stored, so the task resolution
+# time falls. The experiments of the paper (systems/experiments/) include this file and add only
+# their protocol.
+#
+#   neurosim run systems/synthant.yaml           # `make run`: prints each run's duration
 #   neurosim plot traces/synthant.h5 --kind trajectory
 neurosim: 1
 name: synthant
 dt: 0.0333333333333
 seed: 1
 include:
-  - synthant/world.yaml
-  - synthant/reactive.yaml
-  - synthant/adaptive.yaml
-  - synthant/pi.yaml
+  - synthant/body.yaml
+  - synthant/contextual.yaml
 episodes:
-  count: 5
-  timeout: 9000             # 300 s per run (docs/model.md §1.1)
+  count: 10
+  first_timeout: 90000      # run 1: 3000 s (docs/model.md §10.1)
+  timeout: 9000             # runs 2..10: 300 s (docs/model.md §1.1)
 record:
-  every: 1
-  groups:
-    motor: [act]
-    hda_global: [act]
-    hda_local: [act]
-    encounter: [act]
-    identity: [act]
-    avoid_on: [act]
-    chemo_on: [act]
-  events:                   # one /events row per encounter onset, with the identity seen
-    - {group: encounter_id, kind: encounter, payload: [encounter_size]}
+  # the contextual module writes the encounter events itself (identity, d, p_obs, ...); the
+  # body's edge detector on encounter_id would write a second kind of "encounter" row
+  events: []

@@ -153,8 +153,19 @@ def test_run_summary_counts_episodes_by_outcome(write, capsys):
 
     assert main(["run", str(write(SYSTEM)), "--no-trace"]) == 0
     # episodes 0, 3, 6 end with "miss", the others with "goal"
-    out = capsys.readouterr().out.strip()
-    assert out.startswith("streams: ") and out.endswith(" ticks, 8 episodes: 5 goal, 3 miss")
+    summary, durations = capsys.readouterr().out.strip().splitlines()
+    assert summary.startswith("streams: ")
+    assert summary.endswith(" ticks, 8 episodes: 5 goal, 3 miss")
+    assert durations.startswith("duration per episode (s): ")
+    assert len(durations.split(": ")[1].split()) == 8
+
+
+def test_episode_durations_count_both_end_ticks():
+    from neurosim.cli import episode_durations
+
+    # ticks 0..29 and 30..89 at dt 0.1: 3 s and 6 s
+    assert episode_durations([(0, 0, 29, "goal"), (1, 30, 89, "timeout")], 0.1) == (
+        "duration per episode (s): 3.0 6.0")
 
 
 # --------------------------------------------------------------------------- the plugin

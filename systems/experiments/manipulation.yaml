@@ -18,8 +18,7 @@ name: manipulation
 dt: 0.0333333333333
 seed: 1
 include:
-  - ../synthant.yaml
-  - ../synthant/contextual.yaml
+  - ../synthant.yaml         # the whole ant; this file adds the protocol
 episodes:
   count: 25
   first_timeout: 90000      # run 1: 3000 s (§10.1)

@@ -1,4 +1,5 @@
-"""End to end: `neurosim run systems/synthant.yaml` forages and writes the normative trace."""
+"""End to end: `neurosim run systems/synthant/body.yaml` (the body and lower layers) forages and
+writes the normative trace."""
 
 import numpy as np
 import pytest
@@ -8,7 +9,7 @@ from neurosim.trace import Trace
 
 @pytest.fixture(scope="module")
 def ant_trace(short_ant_run):
-    return short_ant_run("systems/synthant.yaml")
+    return short_ant_run("systems/synthant/body.yaml")
 
 
 def test_trace_has_the_normative_arena_paths(ant_trace):
