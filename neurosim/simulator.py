@@ -106,22 +106,20 @@ class Simulator:
         for d in self.detectors:
             if d.pending:
                 self._flush_detector(d)
-        for bm in self._modules:
-            if bm.ctx.events:
+        outcome = None
+        for bm in self._modules:  # one pass per tick: the events out, the end requests taken
+            ctx = bm.ctx
+            if ctx.events:
                 self._flush_events(bm)
+            if ctx.outcome is not None:
+                outcome = outcome or ctx.outcome
+                ctx.outcome = None
         if self._closing is not None:  # tick t was the closing tick: the episode ends now
-            closed, self._closing = self._closing, None
-            for bm in self._modules:
-                bm.ctx.closing = False
-                bm.ctx.outcome = None  # a request made during the closing tick is moot
+            closed = self._closing
+            self._set_closing(None)  # a request made during the closing tick is moot
             if self._end_episode(closed):
                 self._over = True
             return
-        outcome = None
-        for bm in self._modules:
-            if bm.ctx.outcome is not None:
-                outcome = outcome or bm.ctx.outcome
-                bm.ctx.outcome = None
         if outcome is not None:
             self._set_closing(outcome)
         elif self.timeout is not None:
