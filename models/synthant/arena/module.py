@@ -283,7 +283,10 @@ class Arena(Module):
 
     def _sense(self, x0: float, y0: float, th0: float, x: float, y: float, th: float,
                noise: np.ndarray | None = None) -> None:
-        """Compute every output port at pose ``(x, y, th)`` after a move from ``(x0, y0, th0)``."""
+        """Compute every output port at pose ``(x, y, th)`` after a move from ``(x0, y0, th0)``.
+
+        The caller has already made ``(x, y, th)`` the current pose ``_last``.
+        """
         if noise is None:
             noise = self._noise_row()
         (r, prox_range, reach, compass_sd, odo_sd, lateral, forward, sigma, odour_sd, W, H,
@@ -341,7 +344,6 @@ class Arena(Module):
         contact = ports["contact"]
         contact[0] = 1.0 if S.discs_touch((x, y), r, self._nest, nest_r) else 0.0
         contact[1] = 1.0 if S.discs_touch((x, y), r, self._feeder, feeder_r) else 0.0
-        self._last = (x, y, th)
 
     # ------------------------------------------------------------------ checkpoints
 
