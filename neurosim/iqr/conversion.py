@@ -8,7 +8,6 @@ positions for errors, IQR parameter strings validated against neurosim's paramet
 
 from __future__ import annotations
 
-import json
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -18,6 +17,7 @@ from pydantic import BaseModel, ValidationError
 
 from ..errors import ConfigError, Location
 from ..spec.commented import CommentedYaml, flow
+from ..spec.load import validate_strict
 
 __all__ = ["Conversion", "RawParam"]
 
@@ -70,7 +70,7 @@ def _bounds(field: Any) -> tuple[float | None, float | None]:
 
 def _valid(model: Any, data: dict) -> bool:
     try:
-        model.model_validate_json(json.dumps(data), strict=True)
+        validate_strict(model, data)
     except ValidationError:
         return False
     return True

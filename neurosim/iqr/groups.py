@@ -9,6 +9,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from ..spec.commented import CommentedYaml, comment_text
+from ..spec.load import validate_strict
 from ..types.registry import NEURONS
 from .conversion import Conversion
 from .reader import first, is_true, kids, natural, note_text, positive_int, safe_name, unique
@@ -191,7 +192,7 @@ class GroupReader(Conversion):
         """Fix what IQR accepts across parameters but neurosim rejects (clip bounds)."""
         cls = NEURONS.get(ns_type)
         try:
-            p = cls.Params.model_validate_json(json.dumps(params), strict=True)
+            p = validate_strict(cls.Params, params)
         except ValidationError:  # pragma: no cover - every field was validated alone
             return {}
         if cls.check(p) and getattr(p, "clip", False) and p.vm_min > p.vm_max:

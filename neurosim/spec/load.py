@@ -197,7 +197,7 @@ def validate(data: dict[str, Any], pos: Positions, source: str) -> SystemSpec:
     """Run the three validation passes on merged plain data."""
     data = _expand_shorthands(copy.deepcopy(data))
     try:
-        spec = _validate_strict(SystemSpec, data)
+        spec = validate_strict(SystemSpec, data)
     except ValidationError as exc:
         raise ConfigErrors(convert_errors(exc, SystemSpec, (), pos, source)) from None
     spec._positions, spec._source, spec._data = pos, source, data
@@ -215,8 +215,8 @@ def validate(data: dict[str, Any], pos: Positions, source: str) -> SystemSpec:
     return spec
 
 
-def _validate_strict(model: type[M], data: Any) -> M:
-    """Validate YAML data strictly, as JSON.
+def validate_strict(model: type[M], data: Any) -> M:
+    """Validate YAML data strictly, as JSON (the loader's and the IQR importer's one way).
 
     No silent coercion ("3" is not 3, true is not 1), but YAML sequences do fill tuple fields
     (pydantic's strict Python mode would refuse them).
@@ -284,7 +284,7 @@ def resolve(registry: reg.Registry[Any], raw: dict[str, Any] | str, path: KeyPat
         path = path + (params_key,)
     model: type[Params] = getattr(cls, model_attr, cls.Params)
     try:
-        params = _validate_strict(model, raw)
+        params = validate_strict(model, raw)
     except ValidationError as exc:
         errors.extend(convert_errors(exc, model, path, spec._positions, spec._source))
         return None
