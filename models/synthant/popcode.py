@@ -101,15 +101,24 @@ def decode_angle(code: ArrayLike) -> float:
     return math.atan2(float(y), float(x))
 
 
-def vector_code(v: ArrayLike, n: int) -> FloatArray:
+def vector_code(v: ArrayLike, n: int, out: FloatArray | None = None) -> FloatArray:
     r"""Encode a 2-vector as h_j = u_j · v = D cos(φ − φ_j) (D, φ: its length and angle).
+
+    Parameters
+    ----------
+    v : array_like
+        The ``(2,)`` vector.
+    n : int
+        Number of cells.
+    out : numpy.ndarray, optional
+        ``(n,)`` array to write into (an output port), saving a copy.
 
     Returns
     -------
     numpy.ndarray
         ``(n,)`` code; the zero vector gives all zeros.
     """
-    return directions(n) @ np.asarray(v, dtype=float)
+    return np.matmul(directions(n), np.asarray(v, dtype=float), out=out)
 
 
 def decode_vector(a: ArrayLike) -> FloatArray:

@@ -255,7 +255,7 @@ class Contextual(Module):
                     rs.append(miss.r_after)
                     ids.append(miss.identity)
 
-        self._search_cmd_target = np.zeros(2)
+        self._search_cmd_target.fill(0.0)
         if self.search.active:
             cmd = self.search.step(pos, None if started_now else rs, odour, self.ctx.dt,
                                    ids=None if started_now else ids)
@@ -265,7 +265,7 @@ class Contextual(Module):
             else:
                 t = np.asarray(cmd.target, dtype=float)
                 n = math.hypot(t[0], t[1])
-                self._search_cmd_target = t * (p.search_steer_length / n) if n > 0 else t
+                self._search_cmd_target[:] = t * (p.search_steer_length / n) if n > 0 else t
 
         feeder = bool(np.ravel(inputs["contact"])[1] > 0.5)
         if feeder and not self._prev_feeder:
@@ -336,27 +336,33 @@ class Contextual(Module):
     # ------------------------------------------------------------------ outputs
 
     def _write(self, outputs: dict[str, np.ndarray]) -> None:
-        nh = self.params.hda_cells
-        pos = self.position
-        zero = np.zeros(nh)
+        """Write the ports in place (every tick: no code array or table is built for it)."""
         target = self._target
         g_goal = self.memory.feeder_vector()
         search_on = self.search.active
-        vals: dict[str, Any] = {
-            "memory_target": (vector_code(target - (pos - self._origin), nh)
-                              if target is not None else zero),
-            "memory_on": float(target is not None),
-            "vector_target": vector_code(g_goal - pos, nh) if g_goal is not None else zero,
-            "vector_on": float(g_goal is not None),
-            "search_target": vector_code(self._search_cmd_target, nh) if search_on else zero,
-            "search_on": float(search_on),
-            "confidence": self.search.con if search_on else self._mean_r(),
-            "answer": self._answer,
-        }
-        for name, v in vals.items():
+        pos = self.position
+        self._code(outputs, "memory_target",
+                   target - (pos - self._origin) if target is not None else None)
+        self._code(outputs, "vector_target", g_goal - pos if g_goal is not None else None)
+        self._code(outputs, "search_target", self._search_cmd_target if search_on else None)
+        for name, v in (("memory_on", float(target is not None)),
+                        ("vector_on", float(g_goal is not None)),
+                        ("search_on", float(search_on)),
+                        ("confidence", self.search.con if search_on else self._mean_r()),
+                        ("answer", self._answer)):
             arr = outputs.get(name)
             if arr is not None:
-                arr[...] = np.reshape(v, arr.shape) if np.ndim(v) else v
+                arr[...] = v
+
+    def _code(self, outputs: dict[str, np.ndarray], name: str, v: np.ndarray | None) -> None:
+        """Write the vector code of ``v`` (zeros for None) into port ``name``, if bound."""
+        arr = outputs.get(name)
+        if arr is None:
+            return
+        if v is None:
+            arr.fill(0.0)
+        else:
+            vector_code(v, self.params.hda_cells, out=arr)
 
     # ------------------------------------------------------------------ checkpoints
 
