@@ -97,8 +97,7 @@ class Contextual(Module):
     def memory_params(self) -> MemoryParams:
         """``params.memory`` with the arena's diagonal, r_det and hysteresis."""
         f = self.facts
-        return self.params.memory.model_copy(
-            update={"diagonal": f.diagonal, "r_det": f.r_det, "hysteresis": f.hysteresis})
+        return self.params.memory.model_copy(update={k: getattr(f, k) for k in ARENA_FACTS})
 
     @cached_property
     def grid(self) -> AnswerGrid:
