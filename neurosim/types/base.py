@@ -7,11 +7,13 @@ loop (Nengo style): the closure touches arrays only.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
-from typing import Annotated, ClassVar
+from collections.abc import Callable, Iterable, Mapping
+from typing import Annotated, Any, ClassVar, TypeVar
 
 import numpy as np
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
+
+from ..errors import BuildError
 
 Step = Callable[[], None]
 
@@ -53,6 +55,43 @@ class Params(BaseModel):
 
 #: ``Params`` for signatures inside the type classes, where the name is the class attribute
 _Params = Params
+
+P = TypeVar("P", bound=BaseModel)
+
+
+def coerce_params(model: type[P], params: Any, what: str) -> P:
+    """Return ``params`` as a ``model`` instance, for the build functions called from Python.
+
+    Parameters
+    ----------
+    model : type
+        The parameter model.
+    params : model instance, mapping, other pydantic model or None
+        An instance is returned as is; a mapping, another model's fields or None (the
+        defaults) are validated.
+    what : str
+        The component the parameters are for (e.g. ``"pattern 'mapped'"``), named in errors.
+
+    Raises
+    ------
+    neurosim.errors.BuildError
+        If ``params`` is not a mapping or fails validation (every field error, with its input).
+    """
+    if isinstance(params, model):
+        return params
+    data = {} if params is None else params
+    if isinstance(data, BaseModel):
+        data = data.model_dump()
+    if not isinstance(data, Mapping):
+        raise BuildError(f"{what}: parameters must be a mapping")
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        msgs = "; ".join(
+            f"{'.'.join(str(x) for x in e['loc']) or '(top)'}: {e['msg']} (got {e['input']!r})"
+            for e in exc.errors()
+        )
+        raise BuildError(f"{what}: {msgs}") from None
 
 
 class NeuronType:

@@ -29,14 +29,14 @@ they are one table of semantics, read side by side.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
-from pydantic import BaseModel, Field, ValidationError, create_model
+from pydantic import Field, create_model
 
 from ..errors import BuildError
 from .base import Params as BaseParams
+from .base import coerce_params
 from .registry import FUNCTIONS
 
 __all__ = [
@@ -103,21 +103,7 @@ class Function:
 
 def _role_params(fn_cls: type[Function], params: Any, role: str) -> Any:
     model = fn_cls.DelayParams if role == "delay" else fn_cls.AttenuationParams
-    if isinstance(params, model):
-        return params
-    data = {} if params is None else params
-    if isinstance(data, BaseModel):
-        data = data.model_dump()
-    if not isinstance(data, Mapping):
-        raise BuildError(f"{role} function '{fn_cls.type_name}': parameters must be a mapping")
-    try:
-        return model.model_validate(data)
-    except ValidationError as exc:
-        msgs = "; ".join(
-            f"{'.'.join(str(x) for x in e['loc']) or '(top)'}: {e['msg']} (got {e['input']!r})"
-            for e in exc.errors()
-        )
-        raise BuildError(f"{role} function '{fn_cls.type_name}': {msgs}") from None
+    return coerce_params(model, params, f"{role} function '{fn_cls.type_name}'")
 
 
 def delays(

@@ -10,9 +10,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ValidationError
 
-from ...errors import BuildError
+from ..base import coerce_params
 from ..topology import Topology
 from .arborizations import Arborization
 from .patterns import Pattern
@@ -45,19 +44,7 @@ class Synapses:
 
 def _coerce(cls: type[Pattern] | type[Arborization], params: Any, what: str) -> Any:
     """Accept a validated Params, a mapping or None (defaults) for ``cls``."""
-    model = cls.Params
-    if isinstance(params, model):
-        return params
-    data = {} if params is None else params
-    if isinstance(data, BaseModel):
-        data = data.model_dump()
-    try:
-        return model.model_validate(data)
-    except ValidationError as exc:
-        msgs = "; ".join(
-            f"{'.'.join(str(x) for x in e['loc']) or '(top)'}: {e['msg']}" for e in exc.errors()
-        )
-        raise BuildError(f"{what} '{getattr(cls, 'type_name', cls.__name__)}': {msgs}") from None
+    return coerce_params(cls.Params, params, f"{what} '{getattr(cls, 'type_name', cls.__name__)}'")
 
 
 def expand(
