@@ -219,10 +219,11 @@ class Contextual(Module):
         self.position[:] = pos
         winner = np.flatnonzero(np.ravel(inputs["behaviour"]) > 0.5)
         self.mode[0] = MODE_CODES[winner[0]] if winner.size else MODE_CODES[-1]
-        enc = np.ravel(inputs["encounter_id"]).astype(float)
+        enc = np.asarray(np.ravel(inputs["encounter_id"]), dtype=float)
         on = enc > 0.5
         odour = bool(np.ravel(inputs["odour_on"])[0] > 0.5)
-        hda_local = np.ravel(inputs["hda_local"]).astype(float)
+        # no copies: the memory copies what it keeps (on_encounter, on_goal)
+        hda_local = np.asarray(np.ravel(inputs["hda_local"]), dtype=float)
 
         started_now = False
         rs: list[float] = []
@@ -283,7 +284,7 @@ class Contextual(Module):
         """
         k, p_obs = e.channel, e.p_obs
         feat = self._features(k, enc)
-        res = self.memory.on_encounter(k, feat, p_obs, hda_local.copy(), pos.copy(), tick)
+        res = self.memory.on_encounter(k, feat, p_obs, hda_local, pos, tick)
         self.ctx.emit("encounter", id=k, label=self.labels[k], d=res.d, r_before=res.r_before,
                       r_after=res.r_after, x=float(p_obs[0]), y=float(p_obs[1]),
                       range=e.range, bearing=e.bearing, stored=res.stored,
