@@ -7,7 +7,9 @@ positions ``/modules/arena/landmarks`` (per episode).
 
 Ground truth: a *true pass* of landmark L is a maximal stretch of ticks with the robot's centre
 within ``r_det + hysteresis`` (0.35 m) of L's centre in which it came within ``r_det`` (0.30 m)
-(docs/model.md §1.1); its onset is the first tick within r_det.
+(docs/model.md §1.1); its onset is the first tick within r_det. Both are read from the trace
+(the contextual module's ``memory_r_det``, ``memory_hysteresis``: the arena's, as the memory used
+them).
 
 Each ``encounter`` event (tick t, label) is matched to the true passes that contain t (the pass
 stretch extended by ``--slack`` ticks after it, for the perception latency):
@@ -48,7 +50,6 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = {"a": "landmark_stability", "c": "manipulation"}
-R_DET, HYSTERESIS = 0.30, 0.05
 
 
 def run_trace(key: str, seed: int, runs: int, out: Path) -> Path:
@@ -95,6 +96,9 @@ def score_trace(path: Path, slack: int) -> dict[str, Any]:
         episodes = tr.episodes
         events = tr.events("encounter")
         glimpses = len(tr.events("glimpse"))
+        used = tr.dataset_attrs("/modules/contextual")
+    r_det = float(used["memory_r_det"])
+    r_out = r_det + float(used["memory_hysteresis"])
     row = {int(t): i for i, t in enumerate(ticks)}
     c = {"passes": 0, "detected": 0, "missed": 0, "boundary": 0, "false": 0,
          "identity_errors": 0, "duplicates": 0, "glimpses": glimpses}
@@ -114,8 +118,8 @@ def score_trace(path: Path, slack: int) -> dict[str, Any]:
                 truth[name] = []
                 continue
             dist = np.hypot(*(xy - lm).T)
-            truth[name] = passes(dist, R_DET, R_DET + HYSTERESIS)
-            near[name] = dist <= R_DET + HYSTERESIS
+            truth[name] = passes(dist, r_det, r_out)
+            near[name] = dist <= r_out
         c["passes"] += sum(len(v) for v in truth.values())
         for ev in (e for e in events if e["episode"] == ep["index"]):
             t = row[ev["tick"]] - i0
