@@ -18,6 +18,7 @@ from ..registry import PATTERNS
 from ..topology import Topology
 from .cells import rect_cells
 from .subpopulations import (
+    Cells,
     MappedSubPopulation,
     PointList,
     SubPopulation,
@@ -133,22 +134,28 @@ class PatternMapped(Pattern):
         s = resolve(p.source, src, "source")
         t = resolve(p.target, tgt, "target")
         if s.width * s.height > t.width * t.height:
-            rx, ry = s.width / t.width, s.height / t.height
-            x, y = _project(t.xy, rx, ry, s.xoff, s.yoff)
-            if p.mode == "center":
-                tx, ty = t.xy.T.astype(np.float64)
-                return PatternPairs(x, y, tx, ty)
-            pair, cx, cy = rect_cells(x, y, float(np.rint(rx)), float(np.rint(ry)))
-            pair, cx, cy = _keep_sites(src, pair, cx, cy)
-            return _pairs(np.column_stack([cx, cy]), t.xy[pair])
-        rx, ry = t.width / s.width, t.height / s.height
-        x, y = _project(s.xy, rx, ry, t.xoff, t.yoff)
-        if p.mode == "center":
-            sx, sy = s.xy.T.astype(np.float64)
-            return PatternPairs(sx, sy, x, y)
-        pair, cx, cy = rect_cells(x, y, float(np.rint(rx)), float(np.rint(ry)))
-        pair, cx, cy = _keep_sites(tgt, pair, cx, cy)
-        return _pairs(s.xy[pair], np.column_stack([cx, cy]))
+            fine, coarse = _map_into(p.mode, s, src, t)
+            return _pairs(fine, coarse)
+        fine, coarse = _map_into(p.mode, t, tgt, s)
+        return _pairs(coarse, fine)
+
+
+def _map_into(
+    mode: str, fine: Cells, fine_topo: Topology, coarse: Cells
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return the ``(fine point, coarse cell)`` pairs of ``mapped`` (the same rule either way).
+
+    Each cell of the smaller side (coarse) is projected into the larger one (fine); ``center``
+    pairs it with that point, ``all`` with the cells of the projection's rectangle that are
+    sites of ``fine_topo``.
+    """
+    rx, ry = fine.width / coarse.width, fine.height / coarse.height
+    x, y = _project(coarse.xy, rx, ry, fine.xoff, fine.yoff)
+    if mode == "center":
+        return np.column_stack([x, y]), coarse.xy
+    pair, cx, cy = rect_cells(x, y, float(np.rint(rx)), float(np.rint(ry)))
+    pair, cx, cy = _keep_sites(fine_topo, pair, cx, cy)
+    return np.column_stack([cx, cy]), coarse.xy[pair]
 
 
 def _project(
