@@ -50,11 +50,11 @@ _SCALE = (
 
 
 def _groups(trace: Trace, args: argparse.Namespace) -> list[str]:
-    names = list(args.groups) if args.groups else sorted(trace.groups)
+    groups = trace.groups  # walks the file's group tree: read it once
+    names = list(args.groups) if args.groups else sorted(groups)
     if not names:
         raise ConfigError("the trace records no groups", key="--groups")
     for name in names:  # fail on a missing group/state before drawing anything
-        groups = trace.groups
         if name not in groups or args.state not in groups[name]:
             trace.group(name, args.state, slice(0, 0))  # raises the Trace's ConfigError
     return names
