@@ -232,6 +232,22 @@ class Trace:
             f"no {what} {name!r} in the trace (recorded: {listed})", Location(str(self.path))
         )
 
+    def _dataset(self, top: str, name: str, key: str, what: str, part: str) -> str:
+        """Return the path ``top/name/key`` of a dataset, or raise the error listing what is.
+
+        Only the one path is looked up; the whole tree (:meth:`_tree`, which refreshes every
+        dataset) is walked for the error message alone.
+        """
+        path = f"{top}/{name}/{key}"
+        ds = self._f.get(path) if "/" not in name else None
+        # h5py normalises "a//b" and "a/b/"; only the listed spelling counts as found
+        if isinstance(ds, h5py.Dataset) and ds.name == "/" + path:
+            return path
+        tree = self._tree(top)
+        if name not in tree:
+            raise self._missing(what, name, list(tree))
+        raise self._missing(f"{part} of {what} {name!r}:", key, list(tree[name]))
+
     def group(self, name: str, state: str = "act", ticks: slice | None = None) -> np.ndarray:
         """One recorded group state, ``(T, N)``.
 
@@ -245,12 +261,8 @@ class Trace:
             Rows with ``start <= tick < stop`` (tick numbers, not row numbers); ``step``
             keeps every step-th of those rows.
         """
-        groups = self.groups
-        if name not in groups:
-            raise self._missing("group", name, list(groups))
-        if state not in groups[name]:
-            raise self._missing(f"state of group {name!r}:", state, list(groups[name]))
-        return self._read(f"groups/{name}/{state}", self._rows_for_ticks(ticks))
+        path = self._dataset("groups", name, state, "group", "state")
+        return self._read(path, self._rows_for_ticks(ticks))
 
     def module(self, name: str, key: str, ticks: slice | None = None) -> np.ndarray:
         """One module dataset, e.g. ``module("arena", "pose")`` → ``(T, 3)``.
@@ -258,12 +270,7 @@ class Trace:
         Per-episode datasets (e.g. landmark positions) have one row per episode; ``ticks``
         applies to per-tick datasets only.
         """
-        modules = self.modules
-        if name not in modules:
-            raise self._missing("module", name, list(modules))
-        if key not in modules[name]:
-            raise self._missing(f"dataset of module {name!r}:", key, list(modules[name]))
-        path = f"modules/{name}/{key}"
+        path = self._dataset("modules", name, key, "module", "dataset")
         per_episode = _py(self._f[path].attrs.get("row_index")) == "/episodes"
         rows = None if per_episode else self._rows_for_ticks(ticks)
         return self._read(path, rows)
