@@ -36,6 +36,10 @@ Plot kind
 
 Errors: raise :class:`ConfigError` for bad user input (parameters, options) and
 :class:`SimulationError` for a failure during a run; both become one clear CLI message.
+
+Fast kernels: decorate a plain-Python loop over numpy arrays with :func:`jit`; it is compiled
+by numba (cached on disk) when numba is installed and runs as written otherwise
+(``HAVE_NUMBA`` says which).
 """
 
 from __future__ import annotations
@@ -50,6 +54,7 @@ from pydantic import (
     model_validator,
 )
 
+from .compiled import HAVE_NUMBA, jit
 from .errors import ConfigError, Location, SimulationError
 from .modules import Event, Module, ModuleContext, Port
 from .plot import (
@@ -76,6 +81,7 @@ from .types.registry import (
 __all__ = [
     "ARBORIZATIONS",
     "FUNCTIONS",
+    "HAVE_NUMBA",
     "MODULES",
     "NEURONS",
     "PATTERNS",
@@ -104,6 +110,7 @@ __all__ = [
     "check_vectors",
     "episode_rows",
     "field_validator",
+    "jit",
     "model_validator",
     "new_figure",
     "plot_kind",
