@@ -17,10 +17,11 @@ numba it still runs, unchanged and slower. The options are the ones every kernel
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 F = TypeVar("F", bound=Callable[..., Any])
 
+numba: Any
 try:
     import numba
 except ImportError:  # the numpy path and the uncompiled kernels are used
@@ -33,4 +34,4 @@ def jit(fn: F) -> F:
     """Return ``fn`` compiled by numba (nopython, cached on disk), or ``fn`` itself."""
     if numba is None:
         return fn
-    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)  # type: ignore[no-any-return]
+    return cast(F, numba.njit(cache=True, nogil=True, error_model="numpy")(fn))
