@@ -121,14 +121,20 @@ def vector_code(v: ArrayLike, n: int, out: FloatArray | None = None) -> FloatArr
     return np.matmul(directions(n), np.asarray(v, dtype=float), out=out)
 
 
-def decode_vector(a: ArrayLike) -> FloatArray:
+def decode_vector(a: ArrayLike, out: FloatArray | None = None) -> FloatArray:
     r"""Decode a vector code (or a sum of codes) into a 2-vector.
+
+    Parameters
+    ----------
+    a : array_like
+        ``(..., n)`` code(s); the last axis is the ring, leading axes are decoded independently.
+    out : numpy.ndarray, optional
+        ``(..., 2)`` array to write into (a per-tick buffer), saving the result's allocation.
 
     Notes
     -----
     vec(a) = (2/n)·Σ_j a_j·u_j, exact for n ≥ 3 and blind to a common offset of the cells
-    (Σ_j u_j = 0), so an accumulator's path-length term cancels. The last axis of ``a`` is the
-    ring; leading axes are decoded independently.
+    (Σ_j u_j = 0), so an accumulator's path-length term cancels.
 
     Returns
     -------
@@ -137,7 +143,9 @@ def decode_vector(a: ArrayLike) -> FloatArray:
     """
     a = np.asarray(a, dtype=float)
     n = a.shape[-1]
-    return (2.0 / n) * (a @ directions(n))
+    v = np.matmul(a, directions(n), out=out)
+    v *= 2.0 / n  # (2/n)·x_k element by element, as (2/n) * (a @ u) would
+    return v
 
 
 def von_mises_code(x: ArrayLike, channels: int, kappa: float) -> FloatArray:

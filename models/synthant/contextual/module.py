@@ -79,6 +79,7 @@ class Contextual(Module):
         self.search = LevySearch(p.search, ctx.rng)
         self.mode = np.zeros(1)
         self.position = np.zeros(2)
+        self._vec = np.zeros(2)  # the target vector whose code is being written
         self._reset_run()
 
     # ------------------------------------------------------------------ the arena's facts
@@ -109,14 +110,14 @@ class Contextual(Module):
     # ------------------------------------------------------------------ helpers
 
     def _reset_run(self) -> None:
-        """Per-run state: edges and targets."""
-        self._was_on: np.ndarray = np.zeros(self.params.channels, dtype=np.bool_)
+        """Per-run state: edges and targets (2-vectors as float pairs: no array per tick)."""
+        self._was_on: list[int] = []  # the encounter_id channels on at the last tick
         self._prev_feeder = False
         self._stored = False  # this run's sequence is in the LTM
-        self._target: np.ndarray | None = None  # V* of the last recall
-        self._origin = np.zeros(2)  # where T's displacement counts from
+        self._target: tuple[float, float] | None = None  # V* of the last recall
+        self._origin = (0.0, 0.0)  # where T's displacement counts from
         self._answer = np.zeros(self.params.answer_angles * self.params.answer_distances)
-        self._search_cmd_target = np.zeros(2)
+        self._search_cmd_target = (0.0, 0.0)
         self._anchors_emitted = 0
         self._search_t0 = 0
 
@@ -126,10 +127,6 @@ class Contextual(Module):
             e[k] = 1.0
             return e
         return np.clip(enc, 0.0, 1.0)
-
-    def _mean_r(self) -> float:
-        r = self.memory.r
-        return float(np.mean(list(r.values()))) if r else 1.0
 
     def _row(self, table: dict[int, Any], shape: tuple[int, ...] = ()) -> np.ndarray:
         """One value of ``table`` (identity → value) per recorded column, NaN where absent."""
@@ -212,30 +209,38 @@ class Contextual(Module):
         return {"reliability": ids, "goal_vectors": ids, "t_ret": ids}
 
     def step(self, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
-        """Handle one tick: encounters, missing check, search, feeder contact; write outputs."""
+        """Handle one tick: encounters, missing check, search, feeder contact; write outputs.
+
+        The ports are flat float64 arrays; what is read of them every tick is read as Python
+        numbers, so a tick without an event makes no array (the 8-cell codes go through
+        :mod:`synthant.popcode` into preallocated buffers).
+        """
         p = self.params
         tick = int(self.ctx.tick)
-        pos = decode_vector(np.ravel(inputs["hda_global"]))
-        self.position[:] = pos
-        winner = np.flatnonzero(np.ravel(inputs["behaviour"]) > 0.5)
-        self.mode[0] = MODE_CODES[winner[0]] if winner.size else MODE_CODES[-1]
-        enc = np.asarray(np.ravel(inputs["encounter_id"]), dtype=float)
-        on = enc > 0.5
-        odour = bool(np.ravel(inputs["odour_on"])[0] > 0.5)
+        pos = decode_vector(inputs["hda_global"], out=self.position)
+        for j, b in enumerate(inputs["behaviour"].tolist()):
+            if b > 0.5:
+                self.mode[0] = MODE_CODES[j]
+                break
+        else:
+            self.mode[0] = MODE_CODES[-1]
+        enc = inputs["encounter_id"]
+        on = [k for k, v in enumerate(enc.tolist()) if v > 0.5]
+        rising = [k for k in on if k not in self._was_on]
+        self._was_on = on
+        odour = inputs["odour_on"][0] > 0.5
         # no copies: the memory copies what it keeps (on_encounter, on_goal)
-        hda_local = np.asarray(np.ravel(inputs["hda_local"]), dtype=float)
+        hda_local = inputs["hda_local"]
 
         started_now = False
         rs: list[float] = []
         ids: list[int] = []
-        rising = np.flatnonzero(on & ~self._was_on)
-        self._was_on = on
-        if rising.size:
-            size = np.ravel(inputs["encounter_size"])
+        if rising:
+            size = inputs["encounter_size"]
             bearing = np.reshape(inputs["encounter_bearing"], (p.channels, p.sectors))
-            seen_from = decode_vector(np.ravel(inputs["onset_hda_global"]))
-            seen_heading = decode_angle(np.ravel(inputs["onset_compass"]))
-            for k in rising.tolist():
+            seen_from = decode_vector(inputs["onset_hda_global"])
+            seen_heading = decode_angle(inputs["onset_compass"])
+            for k in rising:
                 e = encounter_at(k, size, bearing, seen_from, seen_heading, self.facts)
                 res = self._encounter(e, enc, pos, hda_local, tick)
                 rs.append(res.r_after)
@@ -243,7 +248,7 @@ class Contextual(Module):
                 started_now |= self._maybe_search(k, res, pos)
 
         if not odour:
-            for miss in self.memory.check_missing(pos, tick, perceived=np.flatnonzero(on)):
+            for miss in self.memory.check_missing(pos, tick, perceived=on):
                 p_exp = np.asarray(miss.expected, dtype=float)
                 self.ctx.emit("missing", id=miss.identity, label=self.labels[miss.identity],
                               r_before=miss.r_before, r_after=miss.r_after,
@@ -255,22 +260,25 @@ class Contextual(Module):
                     rs.append(miss.r_after)
                     ids.append(miss.identity)
 
-        self._search_cmd_target.fill(0.0)
+        self._search_cmd_target = (0.0, 0.0)
         if self.search.active:
-            cmd = self.search.step(pos, None if started_now else rs, odour, self.ctx.dt,
+            cmd = self.search.step(pos, None if started_now else rs, bool(odour), self.ctx.dt,
                                    ids=None if started_now else ids)
             self._emit_anchors()
             if cmd.ended is not None:
                 self._emit_search_end(cmd.ended)
             else:
-                t = np.asarray(cmd.target, dtype=float)
-                n = math.hypot(t[0], t[1])
-                self._search_cmd_target[:] = t * (p.search_steer_length / n) if n > 0 else t
+                tx, ty = cmd.target.tolist()
+                n = math.hypot(tx, ty)
+                if n > 0:
+                    s = p.search_steer_length / n
+                    tx, ty = tx * s, ty * s
+                self._search_cmd_target = (tx, ty)
 
-        feeder = bool(np.ravel(inputs["contact"])[1] > 0.5)
+        feeder = inputs["contact"][1] > 0.5
         if feeder and not self._prev_feeder:
             self._store_run(hda_local, pos, tick)
-        self._prev_feeder = feeder
+        self._prev_feeder = bool(feeder)
         self._write(outputs)
 
     # ------------------------------------------------------------------ events
@@ -298,9 +306,9 @@ class Contextual(Module):
             ans = self.memory.memory_answer(rec)
             if ans.mode is not None:
                 g, psi = ans.mode
-                self._target = psi * np.array([math.cos(g), math.sin(g)])
-                self._origin = (p_obs.copy() if self.params.target_origin == "landmark"
-                                else pos.copy())
+                self._target = (float(psi * math.cos(g)), float(psi * math.sin(g)))
+                origin = p_obs if self.params.target_origin == "landmark" else pos
+                self._origin = (float(origin[0]), float(origin[1]))
                 self._answer[:] = mixture_density(ans.components, self.grid).ravel()
         return res
 
@@ -338,23 +346,30 @@ class Contextual(Module):
     def _write(self, outputs: dict[str, np.ndarray]) -> None:
         """Write the ports in place (every tick: no code array or table is built for it)."""
         target = self._target
-        g_goal = self.memory.feeder_vector()
+        g_goal = self.memory.feeder_xy()
         search_on = self.search.active
-        pos = self.position
-        self._code(outputs, "memory_target",
-                   target - (pos - self._origin) if target is not None else None)
-        self._code(outputs, "vector_target", g_goal - pos if g_goal is not None else None)
+        px, py = self.position.tolist()
+        if target is None:
+            self._code(outputs, "memory_target", None)
+        else:  # T = V* - (position - origin)
+            ox, oy = self._origin
+            self._code(outputs, "memory_target", (target[0] - (px - ox), target[1] - (py - oy)))
+        self._code(outputs, "vector_target",
+                   (g_goal[0] - px, g_goal[1] - py) if g_goal is not None else None)
         self._code(outputs, "search_target", self._search_cmd_target if search_on else None)
         for name, v in (("memory_on", float(target is not None)),
                         ("vector_on", float(g_goal is not None)),
                         ("search_on", float(search_on)),
-                        ("confidence", self.search.con if search_on else self._mean_r()),
-                        ("answer", self._answer)):
+                        ("confidence", self.search.con if search_on else self.memory.mean_r())):
             arr = outputs.get(name)
             if arr is not None:
-                arr[...] = v
+                arr[0] = v
+        arr = outputs.get("answer")
+        if arr is not None:
+            np.copyto(arr, self._answer)
 
-    def _code(self, outputs: dict[str, np.ndarray], name: str, v: np.ndarray | None) -> None:
+    def _code(self, outputs: dict[str, np.ndarray], name: str,
+              v: tuple[float, float] | None) -> None:
         """Write the vector code of ``v`` (zeros for None) into port ``name``, if bound."""
         arr = outputs.get(name)
         if arr is None:
@@ -362,18 +377,25 @@ class Contextual(Module):
         if v is None:
             arr.fill(0.0)
         else:
-            vector_code(v, self.params.hda_cells, out=arr)
+            self._vec[0], self._vec[1] = v
+            vector_code(self._vec, self.params.hda_cells, out=arr)
 
     # ------------------------------------------------------------------ checkpoints
+
+    def _on_mask(self) -> np.ndarray:
+        """Return the channels on at the last tick as the (channels,) mask snapshots hold."""
+        mask = np.zeros(self.params.channels, dtype=np.bool_)
+        mask[self._was_on] = True
+        return mask
 
     def get_state(self) -> dict[str, Any]:
         """Plain snapshot: the cores' ``state()`` (with the search's random stream) and ours."""
         own = {
-            "was_on": self._was_on.copy(), "prev_feeder": self._prev_feeder,
+            "was_on": self._on_mask(), "prev_feeder": self._prev_feeder,
             "stored": self._stored,
-            "target": None if self._target is None else self._target.copy(),
-            "origin": self._origin.copy(), "answer": self._answer.copy(),
-            "search_target": self._search_cmd_target.copy(),
+            "target": None if self._target is None else np.array(self._target),
+            "origin": np.array(self._origin), "answer": self._answer.copy(),
+            "search_target": np.array(self._search_cmd_target),
             "anchors_emitted": self._anchors_emitted, "search_t0": self._search_t0,
             "mode": self.mode.copy(), "position": self.position.copy(),
         }
@@ -385,14 +407,20 @@ class Contextual(Module):
         self.memory = ContextualMemory.from_state(state["memory"], self.memory_params)
         self.search.load_state(state["search"])
         o = state["own"]
-        self._was_on = np.array(o["was_on"], dtype=bool)
+        self._was_on = np.flatnonzero(np.asarray(o["was_on"], dtype=bool)).tolist()
         self._prev_feeder = bool(o["prev_feeder"])
         self._stored = bool(o["stored"])
-        self._target = None if o["target"] is None else np.array(o["target"])
-        self._origin = np.array(o["origin"])
+        self._target = None if o["target"] is None else _pair(o["target"])
+        self._origin = _pair(o["origin"])
         self._answer = np.array(o["answer"])
-        self._search_cmd_target = np.array(o["search_target"])
+        self._search_cmd_target = _pair(o["search_target"])
         self._anchors_emitted = int(o["anchors_emitted"])
         self._search_t0 = int(o["search_t0"])
         self.mode[:] = o["mode"]
         self.position[:] = o["position"]
+
+
+def _pair(v: Any) -> tuple[float, float]:
+    """Return a snapshot's 2-vector as the float pair the module keeps."""
+    x, y = np.asarray(v, dtype=float).tolist()
+    return x, y

@@ -71,8 +71,12 @@ class RouteNoise(Module):
         self.outputs = {"heading_noise": Port(2, "[cos n, sin n] of the OU heading noise n")}
         self._rng = ctx.stream("noise")
         self._draws = np.zeros(_BLOCK)
+        self._block: list[float] = []  # the draws as Python floats, read one per tick
         self._i = _BLOCK
+        self._a = math.exp(-ctx.dt / params.tau)  # the OU step's decay, fixed by dt and tau
         self._sigma = 0.0
+        self._gain = 0.0  # sigma * sqrt(1 - a^2), set with sigma
+        self._n = 0.0  # n, also in ``noise`` (the recordable)
         self.noise = np.zeros(1)
 
     def init(self, outputs: dict[str, np.ndarray]) -> None:
@@ -82,26 +86,31 @@ class RouteNoise(Module):
     def on_episode_start(self, index: int) -> None:
         """Restart n at 0 with the σ of run ``index + 1``."""
         p = self.params
-        self._sigma = math.radians(p.training_sigma_deg if index < p.training_runs
-                                   else p.sigma_deg)
-        self.noise[0] = 0.0
+        self._set_sigma(math.radians(p.training_sigma_deg if index < p.training_runs
+                                     else p.sigma_deg))
+        self._n = self.noise[0] = 0.0
+
+    def _set_sigma(self, sigma: float) -> None:
+        self._sigma = sigma
+        self._gain = sigma * math.sqrt(1.0 - self._a * self._a)
 
     def step(self, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
         """One exact OU step of n; write ``[cos n, sin n]``."""
         if self._sigma > 0.0:
             if self._i == _BLOCK:
                 self._draws = self._rng.standard_normal(_BLOCK)
+                self._block = self._draws.tolist()
                 self._i = 0
-            a = math.exp(-self.ctx.dt / self.params.tau)
-            self.noise[0] = (self.noise[0] * a
-                             + self._sigma * math.sqrt(1.0 - a * a) * self._draws[self._i])
+            # n·a + (σ·sqrt(1 − a²))·ξ, the products in the order of the formula
+            self._n = self._n * self._a + self._gain * self._block[self._i]
+            self.noise[0] = self._n
             self._i += 1
         self._write(outputs)
 
     def _write(self, outputs: dict[str, np.ndarray]) -> None:
         out = outputs.get("heading_noise")
         if out is not None:
-            n = float(self.noise[0])
+            n = self._n
             out[0], out[1] = math.cos(n), math.sin(n)
 
     def recordables(self) -> dict[str, np.ndarray]:
@@ -117,6 +126,7 @@ class RouteNoise(Module):
         """Restore a :meth:`get_state` snapshot."""
         self._rng.bit_generator.state = state["rng"]
         self._draws = np.array(state["draws"])
+        self._block = self._draws.tolist()
         self._i = int(state["i"])
-        self._sigma = float(state["sigma"])
-        self.noise[0] = float(state["noise"])
+        self._set_sigma(float(state["sigma"]))
+        self._n = self.noise[0] = float(state["noise"])

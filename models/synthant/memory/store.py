@@ -41,6 +41,12 @@ class ContextualMemory:
         self.n: dict[int, int] = {}  # encounters counted by Rule B
         self.t_ret: dict[int, int] = {}  # latest run in which the identity was encountered
         self._expect: dict[int, np.ndarray] | None = None  # cache of p_exp per identity
+        # the same p_exp as rows of one array, with the buffers of check_missing's distances
+        self._expect_ids: list[int] = []
+        self._expect_xy = np.zeros((0, 2))
+        self._offsets = np.zeros((0, 2))
+        self._dist = np.zeros(0)
+        self._mean_r: tuple[tuple[float, ...], float] = ((), 1.0)  # r values -> their mean
         self._missing_fired: set[int] = set()  # F3: identities reported missing this run
         self._approach: dict[int, bool] = {}  # F2: identity → perceived during current approach
         self._last_event: tuple[int, int] | None = None
@@ -67,6 +73,17 @@ class ContextualMemory:
         """Return r of the identity (1 for a never-seen identity)."""
         return self.r.get(identity, 1.0)
 
+    def mean_r(self) -> float:
+        """Return the mean r of the identities seen so far (1 if none), as ``np.mean`` gives it.
+
+        Asked every tick (the ``confidence`` port) and changed by few ticks, so the mean is
+        kept with the values it was taken over and taken again only when they differ.
+        """
+        values = tuple(self.r.values())
+        if values != self._mean_r[0]:
+            self._mean_r = (values, float(np.mean(values)) if values else 1.0)
+        return self._mean_r[1]
+
     def expectations(self) -> dict[int, np.ndarray]:
         """Return p_exp per identity: P of its most recently written LTM segment (§2.6, F1)."""
         if self._expect is None:
@@ -76,11 +93,23 @@ class ContextualMemory:
                     if not s.is_goal and s.identity not in exp:
                         exp[s.identity] = s.P
             self._expect = exp
+            self._expect_ids = list(exp)
+            self._expect_xy = np.array(list(exp.values()), dtype=float).reshape(-1, 2)
+            self._offsets = np.zeros_like(self._expect_xy)
+            self._dist = np.zeros(len(exp))
         return self._expect
 
     def feeder_vector(self) -> np.ndarray | None:
         """Return G of the goal segment of the most recent sequence (VECTOR_GUIDED), or None."""
-        return self.ltm[-1].segments[-1].G.copy() if self.ltm else None
+        g = self.feeder_xy()
+        return None if g is None else np.array(g)
+
+    def feeder_xy(self) -> tuple[float, float] | None:
+        """:meth:`feeder_vector` as two floats (read every tick: no array is made for it)."""
+        if not self.ltm:
+            return None
+        x, y = self.ltm[-1].segments[-1].G.tolist()
+        return x, y
 
     def sequence(self, uid: int) -> LTMSequence | None:
         """Return the LTM sequence with this uid, or None if it was forgotten."""
@@ -186,13 +215,18 @@ class ContextualMemory:
         list of EncounterResult
             One per landmark found missing at this tick (``missing=True``).
         """
-        pos = np.asarray(position, dtype=float)
+        expect = self.expectations()
+        if not expect:
+            return []
         seen_now = set(int(i) for i in perceived)
         r_in = self.p.missing_radius * self.p.r_det
         r_out = self.p.r_det + self.p.hysteresis
+        # |position - p_exp| of every expectation at once, into the buffers expectations() made
+        off = np.subtract(position, self._expect_xy, out=self._offsets)
+        dists = np.hypot(off[:, 0], off[:, 1], out=self._dist).tolist()
         out = []
-        for ident, pexp in self.expectations().items():
-            dist = float(np.hypot(*(pos - pexp)))
+        for ident, dist in zip(self._expect_ids, dists, strict=True):
+            pexp = expect[ident]
             if ident in self._approach:
                 if ident in seen_now:
                     self._approach[ident] = True
