@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 import traceback
 from collections import Counter
@@ -40,6 +41,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a key before validation, e.g. --set seed=3 or "
                         "--set connections.avoid.synapse.weight=0.5 (repeatable)")
+    p.add_argument("--backend", choices=("numpy", "compiled"),
+                   help="how ticks are computed: compiled (numba kernels; the default when "
+                        "numba is installed) or numpy (the reference); same as --set backend=...")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -123,9 +127,17 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _load(args: argparse.Namespace, **kw: Any) -> SystemSpec:
+    from .compiled import NO_NUMBA_NOTICE, resolve_backend
     from .spec import load
 
-    return load(args.file, args.overrides, **kw)
+    overrides = list(args.overrides)
+    if args.backend:
+        overrides.append(f"backend={args.backend}")
+    spec = load(args.file, overrides, **kw)
+    if resolve_backend(spec.backend, spec) == "numpy" and spec.backend is None:
+        if not os.environ.get("NEUROSIM_BACKEND"):  # the default fell back: say so, once
+            print(NO_NUMBA_NOTICE, file=sys.stderr)
+    return spec
 
 
 def cmd_run(args: argparse.Namespace) -> int:

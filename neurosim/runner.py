@@ -61,6 +61,7 @@ def make_recorder(built: Built, path: str | Path) -> Recorder:
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "system_yaml": dump(spec),
         "record_every": rec.every,
+        "backend": built.backend,
     }
     return Recorder(path, attrs, series, episode_series, group_attrs=group_attrs, dt=spec.dt,
                     flush_seconds=rec.flush_seconds)

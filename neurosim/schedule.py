@@ -197,11 +197,24 @@ def _at(spec: SystemSpec, op: Operation) -> tuple[Location, str]:
     return spec.at(op.sources[0])
 
 
+def flat(ops: Iterable[Operation]) -> list[Operation]:
+    """Return the operations with each compiled segment replaced by the operations it fuses."""
+    out: list[Operation] = []
+    for op in ops:
+        out.extend(op.what[1] if op.what and op.what[0] == "segment" else (op,))
+    return out
+
+
 def format_schedule(name: str, schedule: list[list[Operation]]) -> str:
     """Return the printout of ``neurosim schedule``: one numbered list per cycle position."""
     cycle = len(schedule)
     lines = [f"# {name}: one cycle of {cycle} tick(s); phases: {', '.join(PHASES)}"]
     for k, ops in enumerate(schedule):
         lines.append(f"tick {k} (mod {cycle}):")
-        lines += [f"  {i:3d}. {op.phase:<12s} {op.name}" for i, op in enumerate(ops, 1)]
+        for i, op in enumerate(ops, 1):
+            if op.what and op.what[0] == "segment":  # the compiled backend's fused operations
+                lines.append(f"  {i:3d}. {'compiled':<12s} one call of:")
+                lines += [f"         {m.phase:<12s} {m.name}" for m in op.what[1]]
+            else:
+                lines.append(f"  {i:3d}. {op.phase:<12s} {op.name}")
     return "\n".join(lines)

@@ -183,8 +183,13 @@ class Simulator:
         end = self.tick + ticks
         reported = self.tick
         self._over = False
+        stretch = self.built.stretch
+        gather = stretch.gather(recorder) if stretch is not None else None
         # the NaN guard reports; numpy need not warn
         with np.errstate(all="ignore"), _at_tick(self):
+            if stretch is not None and gather is not None:  # many ticks per compiled call
+                stretch.run(self, end, recorder, gather, progress)
+                return "done"
             while self.tick < end:
                 t = self.tick
                 for step in steps[t % cycle]:

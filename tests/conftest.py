@@ -25,3 +25,16 @@ def write(tmp_path):
         return p
 
     return _write
+
+
+@pytest.fixture(params=["numpy", "compiled"])
+def backend(request, monkeypatch) -> str:
+    """Run the test once per backend: builds without an explicit backend use this one.
+
+    Engine test modules request it for every test (``pytestmark = pytest.mark.usefixtures(
+    "backend")``); the environment variable also reaches the CLI's subprocesses.
+    """
+    if request.param == "compiled":
+        pytest.importorskip("numba")
+    monkeypatch.setenv("NEUROSIM_BACKEND", request.param)
+    return request.param

@@ -11,6 +11,8 @@ from neurosim.build import build
 from neurosim.cli import main
 from neurosim.plugins import available
 
+pytestmark = pytest.mark.usefixtures("backend")  # every test on both backends
+
 GOOD = """
 neurosim: 1
 name: cli

@@ -13,7 +13,10 @@ import neurosim
 import tests._modules  # noqa: F401  (registers test.echo)
 from neurosim.build import build
 from neurosim.errors import SimulationError
+from neurosim.schedule import flat
 from neurosim.simulator import Simulator
+
+pytestmark = pytest.mark.usefixtures("backend")  # every test on both backends
 
 
 def sim_of(text: str, **kw) -> Simulator:
@@ -109,7 +112,8 @@ processes:
         sim.run(1)
         seen.append(float(sim.built.groups["c"].states["act"][0]))
     assert seen == [0, 1, 1, 1, 1, 1, 1]
-    due = [k for k, ops in sim.schedule() if any(o.name == "IntegrateGroup(c)" for o in ops)]
+    due = [k for k, ops in sim.schedule()
+           if any(o.name == "IntegrateGroup(c)" for o in flat(ops))]
     assert due == [1]
 
 

@@ -9,6 +9,8 @@ from neurosim.cli import main
 from neurosim.simulator import Simulator
 from neurosim.trace import Trace
 
+pytestmark = pytest.mark.usefixtures("backend")  # every test on both backends
+
 
 def run_example(root, name, ticks=None):
     sim = Simulator(build(neurosim.load(root / "systems" / "examples" / f"{name}.yaml")))

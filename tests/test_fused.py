@@ -7,7 +7,10 @@ import neurosim
 import tests._modules  # noqa: F401  (registers test.echo)
 from neurosim.build import build
 from neurosim.errors import ConfigError, SimulationError
+from neurosim.schedule import flat
 from neurosim.simulator import Simulator
+
+pytestmark = pytest.mark.usefixtures("backend")  # every test on both backends
 
 # Several same-typed groups with identical params (batched), same type with other params or
 # another schedule (not batched together), random groups (own streams), processes with
@@ -98,7 +101,7 @@ def test_mixed_system_is_batched_and_fused():
     kinds = [type(x).__name__ for x in b.propagation]
     assert kinds.count("Connection") == 1
     assert all(x.fused for x in b.propagation if type(x).__name__ == "LinearBlock")
-    names = [op.name for op in Simulator(b).ops[0] if op.phase == "connections"]
+    names = [op.name for op in flat(Simulator(b).ops[0]) if op.phase == "connections"]
     assert names.index("PropagateConnection(g2_heb)") not in (0, len(names) - 1)
 
 
@@ -157,7 +160,7 @@ def test_states_are_contiguous_views_of_the_pool():
 
 
 def test_schedule_lists_fused_operations():
-    ops = {k: [op.name for op in due] for k, due in sim_of(MIXED).schedule()}
+    ops = {k: [op.name for op in flat(due)] for k, due in sim_of(MIXED).schedule()}
     assert "IntegrateGroups(linear_threshold: a, b, c, fed)" in ops[0]
     assert "IntegrateGroups(integrate_fire: g, h)" in ops[0]
     assert "IntegrateGroups(linear_threshold: d, e)" not in ops[0]

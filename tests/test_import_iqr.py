@@ -24,6 +24,8 @@ from neurosim.build import build, export_connectivity
 from neurosim.errors import ConfigError
 from neurosim.iqr import add_parser, cmd_import, convert
 
+pytestmark = pytest.mark.usefixtures("backend")  # every test on both backends
+
 FIXTURES = Path(__file__).parent / "iqr"
 # shared/ lies beside the repository (in CI too: a copy next to the clone)
 EXAMPLES = Path(os.environ.get(

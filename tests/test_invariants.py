@@ -1,12 +1,15 @@
 """Property tests of the engine (Hypothesis)."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import neurosim
 from neurosim.build import build
 from neurosim.simulator import Simulator
+
+pytestmark = pytest.mark.usefixtures("backend")  # every test on both backends
 
 BASE = """
 neurosim: 1

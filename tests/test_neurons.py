@@ -25,6 +25,8 @@ from neurosim.types.neurons import (
 from neurosim.types.registry import NEURONS
 from tests._alloc import peak_allocated
 
+pytestmark = pytest.mark.usefixtures("backend")  # every test on both backends
+
 ALL = [LinearThreshold, IntegrateFire, RandomSpike, Sigmoid, PyramidalApicalShunt]
 
 

@@ -13,6 +13,8 @@ from neurosim.plugin import MODULES, Field, Module, ModuleContext, Params, Port
 from neurosim.seeding import stream
 from neurosim.simulator import Simulator
 
+pytestmark = pytest.mark.usefixtures("backend")  # every test on both backends
+
 
 @MODULES.register("test.streams")
 class Streams(Module):

@@ -37,6 +37,8 @@ from tests._kill_writer import (
     expected_pose,
 )
 
+pytestmark = pytest.mark.usefixtures("backend")  # every test on both backends
+
 HELPER = Path(__file__).with_name("_kill_writer.py")
 ROOT = Path(__file__).resolve().parents[1]
 

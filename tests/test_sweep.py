@@ -194,3 +194,58 @@ def test_driver_starts_unknown_then_longest_jobs_first():
         run_jobs([jobs[0], jobs[0]], workers=0)
     with pytest.raises(ConfigError, match=">= 0"):
         run_jobs(jobs, workers=-1)
+
+
+_CALLS: list[int] = []  # in a worker process: the jobs this process has run
+
+
+def _timed(seconds):
+    """A job: sleep, and say in which process, when, and as the how-manieth job of it."""
+    import os
+    import time
+
+    _CALLS.append(1)
+    start = time.monotonic()
+    time.sleep(seconds)
+    return os.getpid(), len(_CALLS), start, time.monotonic()
+
+
+def test_driver_hands_out_the_longest_jobs_first_to_the_free_worker():
+    # planned (longest first): long0 and long1 start together; mid when long1 ends (0.3 s),
+    # short when long0 ends (0.9 s), on long0's worker (mid's still runs). Handed all at once,
+    # dask ran each worker's share last-submitted first (short before mid) and balanced the
+    # two only by stealing from the busy one.
+    planned = {"long0": (4.0, 0.9), "long1": (3.0, 0.3), "mid": (2.0, 0.9), "short": (1.0, 0.1)}
+    jobs = [Job(name, _timed, (sleep,), duration=d) for name, (d, sleep) in planned.items()]
+    outcomes = run_jobs(jobs[::-1], workers=2)
+    assert all(o.ok for o in outcomes)
+    value = {o.job.name: o.value for o in outcomes}
+    started = sorted(value, key=lambda n: value[n][2])
+    assert set(started[:2]) == {"long0", "long1"} and started[2:] == ["mid", "short"]
+    pid = {n: v[0] for n, v in value.items()}
+    assert pid["mid"] == pid["long1"] != pid["long0"] == pid["short"]
+    # each waited for its worker to free only a scheduler round trip
+    assert value["mid"][2] - value["long1"][3] < 0.5
+    assert value["short"][2] - value["long0"][3] < 0.5
+
+
+def test_driver_workers_are_reused_single_threaded_processes(monkeypatch):
+    import os
+
+    from neurosim.sweep.driver import ONE_THREAD
+
+    monkeypatch.setenv("NUMBA_NUM_THREADS", "2")  # the driver's own setting is kept
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    jobs = [Job(f"j{i}", _timed, (0.05,)) for i in range(6)]
+    jobs.append(Job("env", os.environ.get, ("NUMBA_NUM_THREADS",)))
+    jobs.append(Job("omp", os.environ.get, ("OMP_NUM_THREADS",)))
+    outcomes = run_jobs(jobs, workers=2)
+    runs = [o.value for o in outcomes if o.job.name.startswith("j")]
+    pids = {pid for pid, *_ in runs}
+    assert len(pids) <= 2  # two processes ran the six jobs: imports are paid once per worker
+    for pid in pids:  # the module state of a process persists from one job to the next
+        assert sorted(n for p, n, *_ in runs if p == pid) == list(
+            range(1, 1 + sum(p == pid for p, *_ in runs)))
+    env = {o.job.name: o.value for o in outcomes if not o.job.name.startswith("j")}
+    assert env == {"env": ONE_THREAD["NUMBA_NUM_THREADS"], "omp": "1"}
+    assert os.environ["NUMBA_NUM_THREADS"] == "2" and "OMP_NUM_THREADS" not in os.environ

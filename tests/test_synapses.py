@@ -15,6 +15,8 @@ from neurosim.types.registry import SYNAPSES
 from neurosim.types.synapses import ApicalShunt, FixedWeight, Hebbian
 from tests._alloc import peak_allocated
 
+pytestmark = pytest.mark.usefixtures("backend")  # every test on both backends
+
 
 def make(T, n, **params):
     """Params, bound arrays and step of synapse type ``T`` with ``n`` synapses."""

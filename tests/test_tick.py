@@ -14,11 +14,13 @@ from neurosim.errors import BuildError
 from neurosim.modules import Module, Port
 from neurosim.ops import Operation, Ticks
 from neurosim.runner import run
-from neurosim.schedule import PHASES, check
+from neurosim.schedule import PHASES, check, flat
 from neurosim.simulator import Simulator
 from neurosim.trace import Trace
 from neurosim.types.base import Params
 from neurosim.types.registry import MODULES
+
+pytestmark = pytest.mark.usefixtures("backend")  # every test on both backends
 
 
 @MODULES.register("test.probe")
@@ -82,9 +84,9 @@ def test_the_loop_runs_exactly_the_printed_list():
     for _k, ops in sim.schedule():
         order = [PHASES.index(op.phase) for op in ops]
         assert order == sorted(order) and ops[-1].phase == "end"
-    names = [op.name for op in dict(sim.schedule())[1]]
+    names = [op.name for op in flat(dict(sim.schedule())[1])]
     assert "StepModule(slow: test.probe)" in names
-    assert "StepModule(slow: test.probe)" not in [op.name for op in dict(sim.schedule())[0]]
+    assert "StepModule(slow: test.probe)" not in [op.name for op in flat(dict(sim.schedule())[0])]
     assert {"CheckFinite(all group states)", "DetectEdge(high: b >= 2)", "Record"} <= set(names)
 
 
@@ -94,8 +96,15 @@ def test_schedule_command_prints_the_list(tmp_path, capsys):
     assert main(["schedule", str(path)]) == 0
     lines = capsys.readouterr().out.splitlines()
     sim = sim_of(MIXED)
-    printed = [line.split(None, 2)[2] for line in lines if line[:6].strip().endswith(".")]
-    assert printed == [op.name for _, ops in sim.schedule() for op in ops]
+    printed = []
+    for line in lines[1:]:
+        if line.startswith("tick "):
+            continue
+        numbered = line[:6].strip().endswith(".")
+        text = line.split(None, 2)[2] if numbered else line.split(None, 1)[1]  # a fused member
+        if text != "one call of:":  # the compiled segment's heading
+            printed.append(text)
+    assert printed == [op.name for _, ops in sim.schedule() for op in flat(ops)]
     assert lines[0].startswith("# ") and "one cycle of 2 tick(s)" in lines[0]
 
 

@@ -9,7 +9,7 @@ modules bound to groups of :mod:`.modules`, and the tick's operations of
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -62,6 +62,9 @@ class Built:
     fuse: bool = True
     layout: Layout = ()  # (group, state, start, stop) of every view: checks checkpoints
     schedule: Schedule | None = None  # the tick's operations, set last by build()
+    backend: str = "numpy"  # "numpy" or "compiled" (docs/design.md §3)
+    program: Any = None  # the compiled backend's program (neurosim.compiled.program)
+    stretch: Any = None  # its runner of many module-free ticks in one call, if it has one
 
     @property
     def n_cells(self) -> int:
@@ -86,7 +89,8 @@ class Built:
         return float(self.spec.dt)
 
 
-def build(spec: SystemSpec, seed: int | None = None, fuse: bool = True) -> Built:
+def build(spec: SystemSpec, seed: int | None = None, fuse: bool = True,
+          backend: str | None = None) -> Built:
     """Build a spec into arrays and the tick's operations.
 
     Parameters
@@ -100,6 +104,8 @@ def build(spec: SystemSpec, seed: int | None = None, fuse: bool = True) -> Built
         propagate all linear connections of one delay with one sparse product. ``False``
         updates every group and propagates every connection on its own (the reference the
         fused build is tested against; the results are bit-identical).
+    backend : {"numpy", "compiled"}, optional
+        Overrides ``spec.backend`` (see :func:`neurosim.compiled.resolve_backend`).
 
     Raises
     ------
@@ -107,7 +113,9 @@ def build(spec: SystemSpec, seed: int | None = None, fuse: bool = True) -> Built
         With the YAML location of the part that cannot be built, or of two operations that
         would both assign one state in one phase of a tick.
     """
-    from ..schedule import make_schedule  # the schedule's operations import this package
+    from ..compiled import resolve_backend
+    from ..compiled.backend import compile_schedule  # it imports the operations, as below
+    from ..schedule import make_schedule
 
     seed = spec.seed if seed is None else seed
     groups = build_groups(spec, seed)
@@ -123,4 +131,7 @@ def build(spec: SystemSpec, seed: int | None = None, fuse: bool = True) -> Built
     built.modules = build_modules(spec, groups, built.modout, seed)
     built.propagation = propagation(list(connections.values()), n_cells, fuse)
     built.schedule = make_schedule(built)
+    built.backend = resolve_backend(backend or spec.backend, spec)
+    if built.backend == "compiled":
+        compile_schedule(built)
     return built

@@ -74,6 +74,10 @@ class Operation:
         Where in the YAML it comes from (error messages give ``file:line:col`` of these).
     ticks : Ticks or None
         The ticks it acts on when it decides so itself (a stimulus); None: every listed tick.
+    what : tuple
+        What it computes, as plain data for a backend that replaces the step: ``(kind,
+        object)``, e.g. ``("batch", batch)``, ``("linear", block)``, ``("guard", None)``;
+        empty when only the step knows (a module, a plugin's operation).
     """
 
     name: str
@@ -84,3 +88,4 @@ class Operation:
     updates: frozenset[str] = frozenset()
     sources: tuple[SpecPath, ...] = ()
     ticks: Ticks | None = field(default=None)
+    what: tuple[Any, ...] = ()

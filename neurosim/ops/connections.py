@@ -80,7 +80,7 @@ def propagate_linear(built: Built, block: LinearBlock) -> Operation:
         name = f"PropagateConnection({conns[0].name})"
     return Operation(name, "connections", step, frozenset(f"{c.source.name}.act" for c in conns),
                      updates=frozenset(ring(c.target.name) for c in conns),
-                     sources=tuple(_connection_path(c) for c in conns))
+                     sources=tuple(_connection_path(c) for c in conns), what=("linear", block))
 
 
 def propagate_connection(built: Built, c: Connection) -> Operation:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -38,6 +39,62 @@ def _box(recv: np.ndarray, lo: int, hi: int) -> tuple[slice, slice] | None:
             slice(lo + int(cells[0]), lo + int(cells[-1]) + 1))
 
 
+@dataclass(frozen=True)
+class InputPlan:
+    """What ReadInputs does at one cycle position, as cell ranges of the (3, N) layout.
+
+    Attributes
+    ----------
+    copies : tuple of (kinds, cells)
+        Boxes of ``inputs[kinds, cells] = ring[t mod R][kinds, cells]``.
+    clear : (kinds, cells) or None
+        The box of every ring slot that anything writes; cleared at its tick.
+    adds : tuple of (start, stop)
+        ``exc_in[start:stop] += modout[start:stop]`` (module outputs into their groups).
+    extra : tuple of (start, stop, array)
+        ``exc_in[start:stop] += array``: a second module port into one group.
+    groups : tuple of Group
+        The due groups.
+    """
+
+    copies: tuple[tuple[slice, slice], ...]
+    clear: tuple[slice, slice] | None
+    adds: tuple[tuple[int, int], ...]
+    extra: tuple[tuple[int, int, np.ndarray], ...]
+    groups: tuple[Any, ...]
+
+
+def input_plan(built: Built, due: Sequence[Batch]) -> InputPlan:
+    """Return what ReadInputs does for the batches ``due`` at one cycle position.
+
+    A copy covers one contiguous run of due cells (batches of one schedule are adjacent), cut
+    down to the box of kinds and cells that anything feeds: the rest of the ring is never
+    written, and input kinds a group does not receive stay 0 (IQR), so a large group without
+    inputs costs nothing.
+    """
+    recv = _received(built)
+    runs: list[list[int]] = []
+    for b in sorted(due, key=lambda b: b.cells.start):
+        if runs and runs[-1][1] == b.cells.start:
+            runs[-1][1] = b.cells.stop
+        else:
+            runs.append([b.cells.start, b.cells.stop])
+    copies = tuple(box for lo, hi in runs if (box := _box(recv, lo, hi)) is not None)
+    groups = tuple(g for b in due for g in b.groups)
+    fed = [g for g in groups if g.module_inputs]
+    adds: list[tuple[int, int]] = []
+    for lo, hi in runs:
+        inside = [g for g in fed if lo <= g.cells.start < hi]
+        if inside:
+            # One add over the span of the fed groups; the cells between them add modout's
+            # +0.0, which leaves every ring value unchanged (a ring slot, cleared to +0.0 and
+            # summed into, never holds -0.0).
+            adds.append((min(g.cells.start for g in inside), max(g.cells.stop for g in inside)))
+    # a second module port into the same group: IQR sums all module outputs
+    extra = tuple((g.cells.start, g.cells.stop, m) for g in fed for m in g.module_inputs[1:])
+    return InputPlan(copies, _box(recv, 0, built.n_cells), tuple(adds), extra, groups)
+
+
 def read_inputs(built: Built, due: Sequence[Batch]) -> Operation:
     """ReadInputs: the due groups take this tick's ring slot as their inputs; the slot is cleared.
 
@@ -53,39 +110,18 @@ def read_inputs(built: Built, due: Sequence[Batch]) -> Operation:
     Operation
         Its step copies slot t mod R into ``exc_in``/``inh_in``/``mod_in`` of the due cells,
         clears the slot for *all* cells (inputs reaching a group that is not due are dropped)
-        and adds the module outputs to ``exc_in``. A copy covers one contiguous run of due
-        cells (batches of one schedule are adjacent), cut down to the box of kinds and cells
-        that anything feeds: the rest of the ring is never written, and input kinds a group
-        does not receive stay 0 (IQR), so a large group without inputs costs nothing.
+        and adds the module outputs to ``exc_in``, as :func:`input_plan` lays out.
     """
     rings, inputs, modout = built.rings, built.inputs, built.modout
     depth = rings.shape[0]
     exc = inputs[0]
-    recv = _received(built)
-    runs: list[list[int]] = []
-    for b in sorted(due, key=lambda b: b.cells.start):
-        if runs and runs[-1][1] == b.cells.start:
-            runs[-1][1] = b.cells.stop
-        else:
-            runs.append([b.cells.start, b.cells.stop])
-    boxes = [box for lo, hi in runs if (box := _box(recv, lo, hi)) is not None]
-    copies = tuple((inputs[k, c], tuple(rings[s, k, c] for s in range(depth))) for k, c in boxes)
-    whole = _box(recv, 0, built.n_cells)
+    plan = input_plan(built, due)
+    copies = tuple((inputs[k, c], tuple(rings[s, k, c] for s in range(depth)))
+                   for k, c in plan.copies)
+    whole = plan.clear
     clears = tuple(() if whole is None else (rings[s, whole[0], whole[1]],) for s in range(depth))
-    groups = [g for b in due for g in b.groups]
-    fed = [g for g in groups if g.module_inputs]
-    adds: list[tuple[np.ndarray, np.ndarray]] = []
-    for lo, hi in runs:
-        inside = [g for g in fed if lo <= g.cells.start < hi]
-        if inside:
-            # One add over the span of the fed groups; the cells between them add modout's
-            # +0.0, which leaves every ring value unchanged (a ring slot, cleared to +0.0 and
-            # summed into, never holds -0.0).
-            a, z = min(g.cells.start for g in inside), max(g.cells.stop for g in inside)
-            adds.append((exc[a:z], modout[a:z]))
-    for g in fed:  # a second module port into the same group: IQR sums all module outputs
-        adds.extend((exc[g.cells], m) for m in g.module_inputs[1:])
-    pairs_adds = tuple(adds)
+    pairs_adds = tuple([(exc[a:z], modout[a:z]) for a, z in plan.adds]
+                       + [(exc[a:z], m) for a, z, m in plan.extra])
 
     if depth == 1:
         pairs = tuple((dst, src[0]) for dst, src in copies)
@@ -108,6 +144,7 @@ def read_inputs(built: Built, due: Sequence[Batch]) -> Operation:
             for dst, m in pairs_adds:
                 np.add(dst, m, out=dst)
 
+    groups = plan.groups
     n = len(groups)
     name = f"ReadInputs({n} group{'s' * (n != 1)})" if n else "ClearInputs"
     feeders = {g.name: [port(bm.process, p) for bm in built.modules.values()
@@ -115,7 +152,7 @@ def read_inputs(built: Built, due: Sequence[Batch]) -> Operation:
     reads = {ring(g.name) for g in groups} | {p for g in groups for p in feeders[g.name]}
     return Operation(name, "inputs", step, frozenset(reads),
                      frozenset({f"{g.name}.{s}" for g in groups for s in INPUT_STATES}
-                               | {ring(g) for g in built.groups}))
+                               | {ring(g) for g in built.groups}), what=("inputs", plan))
 
 
 def integrate_batch(b: Batch) -> Operation:
@@ -149,7 +186,7 @@ def integrate_batch(b: Batch) -> Operation:
     reads = {f"{g.name}.{s}" for g in b.groups for s in g.states}
     writes = {f"{g.name}.{s}" for g in b.groups for s in g.states if s not in INPUT_STATES}
     return Operation(name, "groups", step, frozenset(reads), frozenset(writes),
-                     sources=tuple(g.spec._path for g in b.groups))
+                     sources=tuple(g.spec._path for g in b.groups), what=("batch", b))
 
 
 def _raise_in_member(b: Batch, exc: SimulationError) -> None:
@@ -200,7 +237,7 @@ def apply_stimulus(built: Built, i: int) -> Operation:
     return Operation(f"ApplyStimulus({s.group}, {mode})", "stimuli", step,
                      frozenset() if assigns else state, state if assigns else frozenset(),
                      frozenset() if assigns else state, sources=(("stimuli", i),),
-                     ticks=Ticks(first, last, every))
+                     ticks=Ticks(first, last, every), what=("stimulus", i))
 
 
 def check_finite(built: Built) -> Operation:
@@ -210,13 +247,15 @@ def check_finite(built: Built) -> Operation:
 
     def step(t: int) -> None:
         if not math.isfinite(pool.sum()):
-            _raise_nonfinite(groups, t)
+            raise_nonfinite(groups, t)
 
     reads = frozenset(f"{g.name}.{s}" for g in groups for s in g.states)
-    return Operation("CheckFinite(all group states)", "guard", step, reads)
+    return Operation("CheckFinite(all group states)", "guard", step, reads,
+                     what=("guard", None))
 
 
-def _raise_nonfinite(groups: Sequence[Any], t: int) -> None:
+def raise_nonfinite(groups: Sequence[Any], t: int) -> None:
+    """Raise the NaN guard's error: the first non-finite value, or the overflowing sum."""
     for g in groups:
         for name, arr in g.states.items():
             bad = ~np.isfinite(arr)

@@ -241,6 +241,37 @@ class Recorder:
         if i == self.block_rows or self._clock() - self._last_flush >= self.flush_seconds:
             self._handoff()
 
+    @property
+    def sources(self) -> list[np.ndarray]:
+        """The arrays each row copies, in the order of the series."""
+        return list(self._sources)
+
+    @property
+    def free_rows(self) -> int:
+        """Rows left in the current block before it is handed to the writer."""
+        return self.block_rows - self._n
+
+    def record_rows(self, ticks: np.ndarray, rows: np.ndarray) -> None:
+        """Append several rows at once: ``rows[r]`` holds every source's values at ``ticks[r]``.
+
+        The columns of ``rows`` are the sources flattened, in the order of :attr:`sources`
+        (the compiled backend gathers them this way). At most :attr:`free_rows` rows.
+        """
+        if not self._recording:
+            raise RuntimeError(f"recorder for {self.path} is not open")
+        i, m = self._n, len(ticks)
+        if i + m > self.block_rows:
+            raise ValueError(f"{m} rows do not fit in the {self.free_rows} left in the block")
+        self._tick_buf[i:i + m] = ticks
+        col = 0
+        for src, buf in self._pairs:
+            w = src.size
+            buf[i:i + m] = rows[:, col:col + w].reshape((m,) + buf.shape[1:])
+            col += w
+        self._n = i + m
+        if self._n == self.block_rows or self._clock() - self._last_flush >= self.flush_seconds:
+            self._handoff()
+
     def episode(
         self,
         index: int,

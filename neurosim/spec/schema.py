@@ -180,6 +180,8 @@ class SystemSpec(Strict):
     dt: Annotated[float, Field(gt=0)] = 1 / 30
     ticks: PosInt | None = None
     seed: NonNegInt = 0
+    #: the tick's backend (docs/design.md §3); None: compiled when numba imports, else numpy
+    backend: Literal["numpy", "compiled"] | None = None
     plugins: list[str] = []
     include: list[str] = []
     processes: dict[str, ProcessSpec] = {}

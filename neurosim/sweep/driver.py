@@ -12,14 +12,15 @@ from __future__ import annotations
 import logging
 import math
 import os
-from collections import Counter
-from collections.abc import Callable, Sequence
+from collections import Counter, deque
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
 from ..errors import ConfigError, NeurosimError
 
-__all__ = ["INSTALL_HINT", "Job", "Outcome", "default_workers", "error_message",
+__all__ = ["INSTALL_HINT", "ONE_THREAD", "Job", "Outcome", "default_workers", "error_message",
            "require_distributed", "run_jobs"]
 
 INSTALL_HINT = "running jobs on a cluster needs dask.distributed: pip install 'neurosim[sweep]'"
@@ -185,9 +186,44 @@ def run_jobs(
     return outcomes
 
 
+#: Thread counts of the worker processes: one thread each (the jobs are the parallelism), so
+#: numpy's BLAS, OpenMP and numba's threading layer do not oversubscribe the cores. Set before a
+#: worker process is spawned (the BLAS libraries read them when numpy is imported).
+ONE_THREAD = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+              "NUMBA_NUM_THREADS": "1"}
+
+
+@contextmanager
+def _one_thread_per_worker() -> Iterator[None]:
+    """Spawn local workers with :data:`ONE_THREAD`; leave this process's environment as it was.
+
+    A spawned worker inherits this process's environment, so the variables are set here while
+    the cluster lives (its nanny also copies them into the workers it restarts), then put back.
+    """
+    before = {k: os.environ.get(k) for k in ONE_THREAD}
+    os.environ.update(ONE_THREAD)
+    try:
+        yield
+    finally:
+        for k, v in before.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
                 finish: Callable[[Outcome], None]) -> None:
-    """Submit ``todo`` to a local cluster of ``workers`` (or ``scheduler``); finish each."""
+    """Run ``todo`` on a local cluster of ``workers`` (or ``scheduler``); finish each.
+
+    The jobs are handed out in their order, one per worker thread: a job is submitted only
+    when a thread is free for it. dask given every job at once assigns them to workers up
+    front, runs each worker's share in no particular order (the longest job could start last)
+    and balances by stealing only after a worker has gone idle; handing them out as threads
+    free up keeps every worker busy to the end, longest first, for one scheduler round trip
+    (milliseconds) per job. The number of threads is read again after each job, so workers
+    that join an existing cluster get jobs.
+    """
     require_distributed()
     from distributed import Client, LocalCluster, as_completed
 
@@ -196,32 +232,45 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
     dask_log.setLevel(logging.WARNING)
     cluster = client = None
     futures: dict[Any, Job] = {}
-    try:
-        if scheduler is None:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
+    queue = deque(todo)
+    with _one_thread_per_worker():
         try:
-            client = Client(scheduler if scheduler is not None else cluster, timeout=15)
-        except OSError as exc:
-            raise ConfigError(f"cannot connect to the dask scheduler {scheduler}: {exc}") from None
-        for job in todo:
-            fut = client.submit(job.fn, *job.args, pure=False,
-                                key=f"{job.name}-{os.urandom(4).hex()}")
-            futures[fut] = job
-        for fut in as_completed(futures):
-            job = futures[fut]
+            if scheduler is None:
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                       processes=True, dashboard_address=None)
             try:
-                value = fut.result()
-            except Exception as exc:  # the job raised, or its worker died
-                finish(Outcome(job, error=error_message(exc)))
-            else:
-                finish(Outcome(job, value))
-    finally:
-        pending = [f for f in futures if not f.done()]
-        if client is not None:
-            if pending:  # interrupted: the unfinished jobs are not done (resumable)
-                client.cancel(pending)
-            client.close()
-        if cluster is not None:
-            cluster.close()
-        dask_log.setLevel(level)
+                client = Client(scheduler if scheduler is not None else cluster, timeout=15)
+            except OSError as exc:
+                raise ConfigError(f"cannot connect to the dask scheduler {scheduler}: "
+                                  f"{exc}") from None
+            running = as_completed()
+
+            def hand_out() -> None:
+                # at least one job in flight: it waits for a worker to join an empty cluster
+                threads = max(1, sum(client.nthreads().values()))
+                while queue and len(futures) < threads:
+                    job = queue.popleft()
+                    fut = client.submit(job.fn, *job.args, pure=False,
+                                        key=f"{job.name}-{os.urandom(4).hex()}")
+                    futures[fut] = job
+                    running.add(fut)
+
+            hand_out()
+            for fut in running:
+                job = futures.pop(fut)
+                hand_out()  # the freed thread starts its next job before this result is read
+                try:
+                    value = fut.result()
+                except Exception as exc:  # the job raised, or its worker died
+                    finish(Outcome(job, error=error_message(exc)))
+                else:
+                    finish(Outcome(job, value))
+                fut.release()
+        finally:
+            if client is not None:
+                if futures:  # interrupted: the unfinished jobs are not done (resumable)
+                    client.cancel(list(futures))
+                client.close()
+            if cluster is not None:
+                cluster.close()
+            dask_log.setLevel(level)

@@ -15,15 +15,25 @@ def reproduce(root):
     return module
 
 
-def test_jobs_slowest_experiment_first_with_measured_durations(reproduce, tmp_path):
-    for key, seed, seconds in [("a", 1, 30.0), ("a", 2, 50.0), ("a", 3, 40.0), ("c", 1, 20.0)]:
+def test_jobs_longest_experiment_first_with_measured_durations(reproduce, tmp_path):
+    # nothing measured yet: the typical durations, (a) then (b) then (c)
+    fresh = reproduce.jobs(tmp_path, ["c", "b", "a"], [1, 2], quick=True)
+    assert [j.name for j in fresh] == ["a-seed1", "a-seed2", "b-seed1", "b-seed2",
+                                       "c-seed1", "c-seed2"]
+    assert [j.duration for j in fresh[::2]] == [reproduce.TYPICAL_SECONDS[k] for k in "abc"]
+    # (a) measured at 0.5x its typical time (median), (c) at 3x: the median of those ratios
+    # (3x, the upper middle of two) scales the typical time of (b), which has none
+    typical = reproduce.TYPICAL_SECONDS
+    for key, seed, ratio in [("a", 1, 0.4), ("a", 2, 0.6), ("a", 3, 0.5), ("c", 1, 3.0)]:
         (tmp_path / key).mkdir(exist_ok=True)
-        (tmp_path / key / f"seed_{seed}.json").write_text(json.dumps({"seconds": seconds}))
+        (tmp_path / key / f"seed_{seed}.json").write_text(
+            json.dumps({"seconds": ratio * typical[key]}))
     (tmp_path / "b").mkdir()
     jobs = reproduce.jobs(tmp_path, ["b", "c", "a"], [1, 2, 3], quick=True)
-    assert [j.name for j in jobs[:4]] == ["a-seed1", "a-seed2", "a-seed3", "c-seed1"]
-    assert [j.args for j in jobs[-3:]] == [("b", s, str(tmp_path / "b"), True) for s in (1, 2, 3)]
-    assert {j.args[0]: j.duration for j in jobs} == {"a": 40.0, "c": 20.0, "b": None}
+    expected = {"a": 0.5 * typical["a"], "b": 3.0 * typical["b"], "c": 3.0 * typical["c"]}
+    assert {j.args[0]: j.duration for j in jobs} == pytest.approx(expected)
+    assert [j.name for j in jobs[:4]] == ["b-seed1", "b-seed2", "b-seed3", "c-seed1"]
+    assert [j.args for j in jobs[-3:]] == [("a", s, str(tmp_path / "a"), True) for s in (1, 2, 3)]
 
 
 def test_execute_runs_only_the_missing_seeds_and_reports_failures(reproduce, tmp_path):

@@ -1,0 +1,192 @@
+"""Lowering: the tick's operations into rows of the compiled program (:mod:`.kernels`).
+
+:func:`lower` turns one operation into program rows, or returns False when only its numpy
+step can run it: a module, an event detector, a learning connection, a sigmoid group (numpy's
+float64 tanh is its own SIMD code, which compiled code cannot call: the compiled result would
+differ in the last bit), a plugin neuron type, a second module port into one group. Those run
+as they are, between compiled segments.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..build.layout import Batch
+from ..ops.groups import InputPlan, raise_nonfinite
+from ..types.neurons import IntegrateFire, LinearThreshold, PyramidalApicalShunt, RandomSpike
+from . import kernels as K
+
+if TYPE_CHECKING:
+    from ..build import Built, LinearBlock
+    from ..ops import Operation
+
+#: a callable raising the error of a program row that must fail, given the tick
+Failure = Callable[[int], None]
+#: the neuron types with a compiled update (the exact classes: a subclass may change the step)
+COMPILED_TYPES = (LinearThreshold, IntegrateFire, RandomSpike, PyramidalApicalShunt)
+
+
+class Program:
+    """The rows of every compiled operation of a built system, and the arrays they index."""
+
+    def __init__(self, built: Built):
+        self.built = built
+        self.n = built.n_cells
+        self.code: list[list[int]] = []
+        self.fpar: list[list[float]] = []
+        self.failures: list[Failure | None] = []
+        self._ptr: list[np.ndarray] = []
+        self._col: list[np.ndarray] = []
+        self._val: list[np.ndarray] = []
+        self._n_ptr = self._n_val = self._n_rand = 0
+        #: (draw, offset, n): this tick's uniform draws of the groups with a mask, per row
+        self.draws: dict[int, tuple[Callable[..., Any], int, int]] = {}
+
+    # -- assembling -------------------------------------------------------------------------
+
+    def offset(self, view: np.ndarray) -> int:
+        """Return the index of a contiguous view of the pool in the pool."""
+        pool = self.built.pool
+        assert view.base is pool or view is pool, "a view of the pool"
+        return (view.ctypes.data - pool.ctypes.data) // pool.itemsize
+
+    def emit(self, op: int, ints: tuple[int, ...], floats: tuple[float, ...] = (),
+             failure: Failure | None = None) -> int:
+        """Append one row; return its index."""
+        self.code.append([op, *ints] + [0] * (K.WIDTH - 1 - len(ints)))
+        self.fpar.append([*floats] + [0.0] * (K.FWIDTH - len(floats)))
+        self.failures.append(failure)
+        return len(self.code) - 1
+
+    def values(self, arr: np.ndarray, cols: np.ndarray | None = None) -> int:
+        """Append values to ``val`` (and their column indices, 0 if none); return the start."""
+        start = self._n_val
+        v = np.ascontiguousarray(arr, dtype=np.float64).ravel()
+        self._val.append(v)
+        self._col.append(np.zeros(v.size, np.int32) if cols is None else cols.astype(np.int32))
+        self._n_val += v.size
+        return start
+
+    def matrix(self, indptr: np.ndarray, indices: np.ndarray, data: np.ndarray) -> tuple[int, int]:
+        """Append a CSR matrix; return (its row-pointer offset, its entry offset)."""
+        p0 = self._n_ptr
+        self._ptr.append(np.asarray(indptr, dtype=np.int64))
+        self._n_ptr += indptr.size
+        return p0, self.values(data, indices)
+
+    def draw_into(self, row: int, rng: np.random.Generator, n: int) -> int:
+        """Reserve ``n`` draws of ``rng``, made before row ``row`` runs; return their offset."""
+        off = self._n_rand
+        self.draws[row] = (rng.random, off, n)
+        self._n_rand += n
+        return off
+
+    def finish(self) -> None:
+        """Freeze the rows into the arrays the kernels take."""
+        def cat(parts: list[np.ndarray], dtype: type) -> np.ndarray:
+            return np.concatenate(parts).astype(dtype) if parts else np.zeros(1, dtype=dtype)
+
+        self.code_a = np.array(self.code, dtype=np.int64).reshape(-1, K.WIDTH)
+        self.fpar_a = np.array(self.fpar, dtype=np.float64).reshape(-1, K.FWIDTH)
+        self.ptr = cat(self._ptr, np.int64)
+        self.col = cat(self._col, np.int32)  # aligned with val: entry k is (col[k], val[k])
+        self.val = cat(self._val, np.float64)
+        self.rand = np.zeros(max(1, self._n_rand))
+        self.ring = self.built.rings.reshape(-1)  # a view: the rings are C-contiguous
+        self.slot = 3 * self.n
+        self.depth = self.built.rings.shape[0]
+
+    # -- lowering ---------------------------------------------------------------------------
+
+    @staticmethod
+    def lowers(op: Operation) -> bool:
+        """Whether :meth:`lower` can turn ``op`` into program rows."""
+        kind, obj = op.what if op.what else (None, None)
+        if kind == "inputs":
+            return not obj.extra
+        if kind == "batch":
+            return obj.neuron.cls in COMPILED_TYPES
+        return kind in ("stimulus", "guard", "linear")
+
+    def lower(self, op: Operation) -> bool:
+        """Append the rows of ``op``; False (nothing appended) when only its step can run it."""
+        if not self.lowers(op):
+            return False
+        kind, obj = op.what
+        if kind == "inputs":
+            self._inputs(obj)
+        elif kind == "batch":
+            self._batch(obj, op)
+        elif kind == "stimulus":
+            self._stimulus(obj)
+        elif kind == "guard":
+            groups = tuple(self.built.groups.values())
+            self.emit(K.GUARD, (self.built.pool.size,),
+                      failure=lambda t: raise_nonfinite(groups, t))
+        else:
+            self._linear(obj)
+        return True
+
+    def _inputs(self, plan: InputPlan) -> None:
+        n = self.n
+        for ks, cs in plan.copies:
+            for k in range(ks.start, ks.stop):
+                self.emit(K.COPY, (k * n + cs.start, cs.stop - cs.start))
+        if plan.clear is not None:
+            ks, cs = plan.clear
+            for k in range(ks.start, ks.stop):
+                self.emit(K.CLEAR, (k * n + cs.start, cs.stop - cs.start))
+        for a, z in plan.adds:
+            self.emit(K.ADD, (a, a, z - a))
+
+    def _batch(self, b: Batch, op: Operation) -> None:
+        cls = b.neuron.cls
+        p: Any = b.neuron.params  # the Params model of one of COMPILED_TYPES
+        s = {name: self.offset(arr) for name, arr in b.states.items()}
+        n = b.size
+        if cls in (LinearThreshold, IntegrateFire, RandomSpike):
+            prob = float(p.probability)
+            flags = (K.CLIP if getattr(p, "clip", False) else 0) | (K.NEVER if prob == 0 else 0)
+            masked = 0.0 < prob < 1.0
+            row = len(self.code)
+            rand = self.draw_into(row, b.rng, n) if masked else -1
+            cut = 1.0 - prob
+            if cls is RandomSpike:
+                self.emit(K.RANDOM_SPIKE, (s["act"], n, rand, flags),
+                          (p.spike_amplitude, 0, 0, 0, 0, 0, cut))
+                return
+            height, drop = 0.0, 0.0
+            if cls is IntegrateFire:
+                if p.documented_spike:
+                    height, drop = p.spike_amplitude, p.reset
+                else:  # IQR's code rule, as IntegrateFire.make_step computes it
+                    height = 1.0
+                    drop = p.reset / p.spike_amplitude if p.spike_amplitude != 0.0 else 0.0
+            opcode = K.LINEAR_THRESHOLD if cls is LinearThreshold else K.INTEGRATE_FIRE
+            self.emit(opcode, (s["exc_in"], s["inh_in"], s["vm"], s["act"], n, rand, flags),
+                      (p.exc_gain, p.inh_gain, p.persistence, p.vm_min, p.vm_max, p.threshold,
+                       cut, height, drop))
+            return
+        if cls is PyramidalApicalShunt:
+            self.emit(K.PYRAMIDAL, (s["exc_in"], s["inh_in"], s["mod_in"], s["vm"], s["act"],
+                                    s["shunt"], s["backprop"], n),
+                      (p.persistence, p.threshold, p.reset), failure=op.step)
+
+    def _stimulus(self, i: int) -> None:
+        spec = self.built.spec.stimuli[i]
+        act = self.built.groups[spec.group].states["act"]
+        values = np.broadcast_to(np.asarray(spec.values, dtype=np.float64).ravel(), act.shape)
+        mode = {"clamp": K.CLAMP, "add": K.ADD_TO, "multiply": K.MULTIPLY}[spec.mode]
+        last = -1 if spec.to_tick is None else spec.to_tick
+        self.emit(K.STIMULUS, (self.offset(act), act.size, self.values(values), spec.from_tick,
+                               last, spec.every, mode))
+
+    def _linear(self, block: LinearBlock) -> None:
+        x0 = self.offset(self.built.act)
+        for term in block.terms:
+            m = term.matrix
+            p0, e0 = self.matrix(m.indptr, m.indices, m.data)
+            self.emit(K.CSR, (p0, e0, m.shape[0], term.row0, x0 + term.col0, 1 + term.delay))
