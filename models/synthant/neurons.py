@@ -5,6 +5,10 @@
 * ``synthant.product``: multiplicative gain modulation, act = gain · E · Mod, the operation of
   the central-complex steering cells (CPU1 = CPU4 × TB1 in Stone et al. 2017) that turns a
   target-vector population and the compass into a turn command.
+
+Each type's update is one compiled kernel (:func:`neurosim.plugin.jit`) over its state arrays,
+element by element in the order of the numpy operations it replaces, so the bits are the same
+with and without numba.
 """
 
 from __future__ import annotations
@@ -14,8 +18,42 @@ from typing import ClassVar
 import numpy as np
 from pydantic import Field
 
-from neurosim.plugin import NEURONS, NeuronType, Real, Step
+from neurosim.plugin import NEURONS, NeuronType, Real, Step, jit
 from neurosim.plugin import Params as BaseParams
+
+
+@jit
+def accumulate(e: np.ndarray, i: np.ndarray, m: np.ndarray, a: np.ndarray, ge: float,
+               gi: float, level: float) -> None:
+    """One accumulator tick in place: reset where m >= level, then a <- a + ge·e − gi·i.
+
+    ``ge·e`` and ``gi·i`` are written back to ``e`` and ``i`` (as the numpy update did); a
+    gain of 1 is skipped, which changes no bit.
+    """
+    for j in range(a.shape[0]):
+        if m[j] >= level:
+            a[j] = 0.0
+        x = e[j]
+        if ge != 1.0:
+            x = x * ge
+            e[j] = x
+        y = i[j]
+        if gi != 1.0:
+            y = y * gi
+            i[j] = y
+        a[j] = a[j] + x - y
+
+
+@jit
+def product(e: np.ndarray, i: np.ndarray, m: np.ndarray, v: np.ndarray, a: np.ndarray,
+            gain: float, th: float) -> None:
+    """One product tick in place: v <- gain·(e − i)·m, a <- v where v >= th, else 0."""
+    for j in range(a.shape[0]):
+        x = (e[j] - i[j]) * m[j]
+        if gain != 1.0:
+            x = x * gain
+        v[j] = x
+        a[j] = x if x >= th else 0.0
 
 
 @NEURONS.register("synthant.accumulator")
@@ -51,18 +89,10 @@ class Accumulator(NeuronType):
         """Bind the state arrays and return the in-place update."""
         assert isinstance(p, Accumulator.Params)  # the build validated p with this model
         e, i, m, a = s["exc_in"], s["inh_in"], s["mod_in"], s["act"]
-        ge, gi, level = p.exc_gain, p.inh_gain, p.reset_level
-        reset = np.empty(a.shape[0], dtype=bool)
+        ge, gi, level = float(p.exc_gain), float(p.inh_gain), float(p.reset_level)
 
         def step() -> None:
-            np.greater_equal(m, level, out=reset)
-            a[reset] = 0.0
-            if ge != 1.0:
-                np.multiply(e, ge, out=e)
-            if gi != 1.0:
-                np.multiply(i, gi, out=i)
-            np.add(a, e, out=a)
-            np.subtract(a, i, out=a)
+            accumulate(e, i, m, a, ge, gi, level)
 
         return step
 
@@ -97,16 +127,9 @@ class Product(NeuronType):
         """Bind the state arrays and return the in-place update."""
         assert isinstance(p, Product.Params)  # the build validated p with this model
         e, i, m, v, a = s["exc_in"], s["inh_in"], s["mod_in"], s["vm"], s["act"]
-        gain, th = p.gain, p.threshold
-        fire = np.empty(a.shape[0], dtype=bool)
+        gain, th = float(p.gain), float(p.threshold)
 
         def step() -> None:
-            np.subtract(e, i, out=v)
-            np.multiply(v, m, out=v)
-            if gain != 1.0:
-                np.multiply(v, gain, out=v)
-            np.greater_equal(v, th, out=fire)
-            a.fill(0.0)
-            np.copyto(a, v, where=fire)
+            product(e, i, m, v, a, gain, th)
 
         return step

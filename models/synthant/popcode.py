@@ -118,7 +118,8 @@ def vector_code(v: ArrayLike, n: int, out: FloatArray | None = None) -> FloatArr
     numpy.ndarray
         ``(n,)`` code; the zero vector gives all zeros.
     """
-    return np.matmul(directions(n), np.asarray(v, dtype=float), out=out)
+    # ndarray.dot: the BLAS product matmul makes, without the ufunc dispatch (half the time)
+    return directions(n).dot(np.asarray(v, dtype=float), out=out)
 
 
 def decode_vector(a: ArrayLike, out: FloatArray | None = None) -> FloatArray:
@@ -143,7 +144,9 @@ def decode_vector(a: ArrayLike, out: FloatArray | None = None) -> FloatArray:
     """
     a = np.asarray(a, dtype=float)
     n = a.shape[-1]
-    v = np.matmul(a, directions(n), out=out)
+    u = directions(n)
+    # one code (the per-tick case): ndarray.dot, the same BLAS product as matmul, half the time
+    v = a.dot(u, out=out) if a.ndim == 1 else np.matmul(a, u, out=out)
     v *= 2.0 / n  # (2/n)·x_k element by element, as (2/n) * (a @ u) would
     return v
 

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .distances import distances
 from .mixture import AnswerGrid, Component, MemoryAnswer, answer_from, components_from
 from .params import MemoryParams
 from .records import GOAL, EncounterResult, LTMSequence, Recalled, Segment, hda_path
@@ -41,10 +42,9 @@ class ContextualMemory:
         self.n: dict[int, int] = {}  # encounters counted by Rule B
         self.t_ret: dict[int, int] = {}  # latest run in which the identity was encountered
         self._expect: dict[int, np.ndarray] | None = None  # cache of p_exp per identity
-        # the same p_exp as rows of one array, with the buffers of check_missing's distances
+        # the same p_exp as rows of one array, and the buffer of check_missing's distances
         self._expect_ids: list[int] = []
         self._expect_xy = np.zeros((0, 2))
-        self._offsets = np.zeros((0, 2))
         self._dist = np.zeros(0)
         self._mean_r: tuple[tuple[float, ...], float] = ((), 1.0)  # r values -> their mean
         self._missing_fired: set[int] = set()  # F3: identities reported missing this run
@@ -95,7 +95,6 @@ class ContextualMemory:
             self._expect = exp
             self._expect_ids = list(exp)
             self._expect_xy = np.array(list(exp.values()), dtype=float).reshape(-1, 2)
-            self._offsets = np.zeros_like(self._expect_xy)
             self._dist = np.zeros(len(exp))
         return self._expect
 
@@ -200,8 +199,8 @@ class ContextualMemory:
         self._last_event, self._last_result = (identity, int(tick)), res
         return res
 
-    def check_missing(self, position: ArrayLike, tick: int, perceived: Iterable[int] = ()
-                      ) -> list[EncounterResult]:
+    def check_missing(self, position: Sequence[float] | np.ndarray, tick: int,
+                      perceived: Iterable[int] = ()) -> list[EncounterResult]:
         """Revised missing-landmark check (F2-F4); call every tick except in FEEDER_APPROACH.
 
         For every identity with an expectation (F4), an approach starts when the robot comes
@@ -221,9 +220,9 @@ class ContextualMemory:
         seen_now = set(int(i) for i in perceived)
         r_in = self.p.missing_radius * self.p.r_det
         r_out = self.p.r_det + self.p.hysteresis
-        # |position - p_exp| of every expectation at once, into the buffers expectations() made
-        off = np.subtract(position, self._expect_xy, out=self._offsets)
-        dists = np.hypot(off[:, 0], off[:, 1], out=self._dist).tolist()
+        # |position - p_exp| of every expectation in one call, into the buffer made with them
+        distances(float(position[0]), float(position[1]), self._expect_xy, self._dist)
+        dists = self._dist.tolist()
         out = []
         for ident, dist in zip(self._expect_ids, dists, strict=True):
             pexp = expect[ident]
