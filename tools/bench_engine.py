@@ -21,7 +21,8 @@ alike):
   >= 3.12), which fails to import with numpy >= 2.4 (``ndarray.ptp`` is gone), and the
   project's numpy is 2.4; a second numpy in the venv would change the other runs.
 
-Printed: steps/s; compiled / numba loop, compiled / ANNarchy, compiled / floor; build time of
+Printed: steps/s, the result check and the set-up time (build, or compile for numba and
+ANNarchy); compiled / numba loop, compiled / ANNarchy, compiled / floor; build time of
 both backends; the cost of recording ``pop.act`` every tick (compiled); and, where the
 streamed bytes of a step exceed the caches' share (N = 10 000), the memory-bandwidth bound:
 bytes per step (CSR data, indices and indptr, the state, and the x gathers) over the
@@ -154,7 +155,7 @@ def check(loop: Loop, expected: dict[int, np.ndarray], lag: int, exact: bool) ->
 
 
 def bench_size(n: int, args, dram: float) -> dict:
-    row: dict = {"N": n, "rate": {}, "same": {}, "build_s": {}, "skipped": []}
+    row: dict = {"N": n, "rate": {}, "same": {}, "setup_s": {}, "build_s": {}, "skipped": []}
     numpy_b = build_backend(n, "numpy")
     assert numpy_b is not None
     net = Net.of(numpy_b[0])
@@ -190,6 +191,7 @@ def bench_size(n: int, args, dram: float) -> dict:
             candidates.append((f"annarchy {args.threads}t",
                                lambda: PEERS["annarchy"](net, args.threads), False))
     for name, make, exact in candidates:
+        t0 = time.perf_counter()
         try:
             made = make()
         except ImportError as exc:
@@ -202,6 +204,7 @@ def bench_size(n: int, args, dram: float) -> dict:
             row["skipped"].append(name)
             continue
         loop, lag = made
+        row["setup_s"][name] = time.perf_counter() - t0
         row["same"][name] = check(loop, expected, lag, exact)
         loops[name] = loop
     steps = args.steps or max(20, int(2_000_000 / n))
@@ -235,7 +238,8 @@ def report(row: dict, threads: int) -> str:
              "steps/s, median of interleaved repeats"]
     for name, rate in r.items():
         extra = f"   x floor {rate / r['floor']:5.2f}" if "floor" in r else ""
-        lines.append(f"  {name:14s} {rate:>12,.0f}{extra}   result {row['same'][name]}")
+        lines.append(f"  {name:14s} {rate:>12,.0f}{extra}   result {row['same'][name]:8s} "
+                     f"set-up {row['setup_s'][name]:6.2f} s")
     if row["skipped"]:
         lines.append(f"  not run: {', '.join(row['skipped'])}")
     ratios = []
