@@ -56,17 +56,28 @@ def _seed_file(out: Path, key: str, seed: int) -> Path:
     return out / key / f"seed_{seed}.json"
 
 
-def jobs(out: Path, keys: list[str], seeds: list[int], quick: bool) -> list[Job]:
-    """One job per (experiment, seed), the slowest experiment (a, then c, then b) first.
+#: Seconds per seed of each experiment in the last 40-seed reproduction on two workers
+#: (docs/reproduction/results.json): the expected durations before any seed of an experiment
+#: has been measured in the output folder. (a) trains until every landmark is met and runs ten
+#: tests, (b) runs fourteen legs, (c) one.
+TYPICAL_SECONDS = {"a": 83.0, "b": 50.0, "c": 24.0}
 
-    A job's expected duration is the median time of its experiment's finished seeds, when
-    some are: the driver then starts the longest first, so the cores stay busy to the end.
+
+def jobs(out: Path, keys: list[str], seeds: list[int], quick: bool) -> list[Job]:
+    """One job per (experiment, seed), each with its expected duration, the longest first.
+
+    The expected duration of an experiment is the median time of its seeds finished in
+    ``out``, when some are; otherwise its :data:`TYPICAL_SECONDS`, scaled by how much faster or
+    slower the measured experiments ran than their typical time (this machine, this version).
+    The driver starts the longest jobs first, so the last to finish are short ones and both
+    cores stay busy to the end.
     """
-    order = sorted(keys, key="acb".index)
-    expected: dict[str, float | None] = {}
-    for k in order:
-        expected[k] = _median([json.loads(f.read_text()).get("seconds")
-                               for f in (out / k).glob("seed_*.json")])
+    measured = {k: _median([json.loads(f.read_text()).get("seconds")
+                            for f in (out / k).glob("seed_*.json")]) for k in keys}
+    ratios = [m / TYPICAL_SECONDS[k] for k, m in measured.items() if m is not None]
+    scale = _median(ratios) or 1.0
+    expected = {k: TYPICAL_SECONDS[k] * scale if m is None else m for k, m in measured.items()}
+    order = sorted(keys, key=lambda k: -expected[k])
     return [Job(f"{k}-seed{s}", run_one, (k, s, str(out / k), quick), expected[k])
             for k in order for s in seeds]
 
