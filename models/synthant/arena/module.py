@@ -19,11 +19,11 @@ from neurosim.plugin import MODULES, Module, ModuleContext, Port
 
 from .. import sensors as S
 from ..layouts import LandmarkState, apply_manipulations, build_layout
-from ..popcode import angle_code
 from ..replay import load_track
 from ..world import World
 from .geometry import ArenaFacts
 from .params import ArenaParams
+from .sensing import PORTS, make_sensing
 
 _NOISE_BLOCK = 256  # ticks of noise drawn per Generator call: one call costs as much as a tick
 
@@ -72,34 +72,10 @@ class Arena(Module):
         }
         self._ports = {name: np.zeros(port.size) for name, port in self.outputs.items()}
         self._last_outputs: Any = None
-
-        # sensing geometry that never changes: egocentric ray sets (camera pixels first, then
-        # the proximity rays, so one pass serves both) and the obstacle edges
-        fov = math.radians(p.camera.fov_deg)
-        rays = np.concatenate([S.pixel_angles(n_pix, fov), np.deg2rad(p.proximity.angles_deg)])
-        self._dirs_local = S.unit_vectors(rays)
-        self._n_pix = n_pix
-        cam = p.camera
-        self._colour = (S.pixel_sectors(n_pix, cam.colour_sectors), cam.colour_sectors,
-                        cam.colour_channels, cam.colour_kappa)
-        oa, ob, _ = S.polygon_edges(self.layout.obstacles)
-        self._obstacle_edges = S.Segments(oa, ob)
-        self._n_obstacle_edges = len(oa)
-        self._no_obstacles = np.zeros((0, len(rays)))
-        self._far = np.full(n_rays, np.inf)
-        self._max_range = math.inf if p.camera.max_range is None else p.camera.max_range
-        self._hue_sd_turns = p.camera.hue_noise_deg / 360.0
+        # the sensors' port arrays in the order the sensing takes them (rebound with _ports)
+        self._sensor_ports = tuple(self._ports[name] for name in PORTS)
+        self._sensing = make_sensing(p, self.layout)
         self._nest = (float(self.layout.nest[0]), float(self.layout.nest[1]))
-        self._feeder = (float(self.layout.feeder[0]), float(self.layout.feeder[1]))
-        r = p.robot.radius
-        # a landmark matters to a proximity ray only if its chord midpoint (>= its surface)
-        # lies within the rim + range + its radius
-        reach = r + p.proximity.range + float(self.layout.radii.max(initial=0.0))
-        # constants of the tick loop, unpacked once per tick (cheaper than attribute chains)
-        self._consts = (r, p.proximity.range, reach, math.radians(p.compass.noise_deg),
-                        p.odometry.noise, p.odour.lateral, p.odour.forward, p.odour.sigma,
-                        p.odour.noise, self.layout.width, self.layout.height,
-                        self.layout.nest_radius, self.layout.feeder_radius)
 
         # noise columns: speed, omega, compass, odometry, odour L, odour R, hue per landmark
         self._noise_cols = 6 + len(self.layout.names)
@@ -127,12 +103,8 @@ class Arena(Module):
         lm, lay = self.landmarks, self.layout
         self.world = World(lay, lm.positions, lm.present, self.params.robot, self.params.physics)
         present = np.flatnonzero(lm.present)
-        self._centres = lm.positions[present].copy()
-        self._radii = lay.radii[present].copy()
-        self._hue_turns = lay.hues[present] / S.TWO_PI
-        # noise columns of the present landmarks' hues (a slice, i.e. a view, if all are)
-        n = len(lay.names)
-        self._hue_cols = slice(6, 6 + n) if len(present) == n else 6 + present
+        self._sensing.set_landmarks(lm.positions[present].copy(), lay.radii[present].copy(),
+                                    lay.hues[present] / S.TWO_PI, present, len(lay.names))
         if self.track is not None:
             x, y, th = (float(v) for v in self.track[0])
         else:
@@ -166,6 +138,7 @@ class Arena(Module):
                                      f"{self.outputs[name].size} cells")
                 flat[:] = self._ports[name]
                 self._ports[name] = flat
+        self._sensor_ports = tuple(self._ports[name] for name in PORTS)
         self._last_outputs = outputs
 
     def on_episode_start(self, index: int) -> None:
@@ -289,61 +262,7 @@ class Arena(Module):
         """
         if noise is None:
             noise = self._noise_row()
-        (r, prox_range, reach, compass_sd, odo_sd, lateral, forward, sigma, odour_sd, W, H,
-         nest_r, feeder_r) = self._consts
-        ports = self._ports
-        pose = self.pose
-        pose[0] = x
-        pose[1] = y
-        pose[2] = S.wrap_angle(th)
-        _, _, n_compass, n_odo, n_left, n_right = noise[:6].tolist()
-
-        # one analytic pass over landmarks and obstacle edges for pixels + proximity rays
-        P = self._n_pix
-        dirs = S.world_directions(self._dirs_local, th)
-        key = S.ray_circle_key(x, y, dirs, self._centres, self._radii)
-        t_ob = (S.ray_segment_depth(x, y, dirs, self._obstacle_edges)
-                if self._n_obstacle_edges else self._no_obstacles)
-        # hues in turns (fractions of 2 pi), noise added in the same unit
-        hue = self._hue_turns + self._hue_sd_turns * noise[self._hue_cols]
-        hue %= 1.0
-        S.camera_image(key[:, :P], t_ob[:, :P], hue, self._max_range,
-                       out=(ports["camera_landmark"], ports["camera_hue"],
-                            ports["camera_occupancy"]))
-        S.camera_colour(ports["camera_landmark"], ports["camera_hue"], *self._colour,
-                        out=ports["camera_colour"])
-
-        # proximity: the walls (behind everything, so only these rays need them), obstacles,
-        # and the exact depth of landmarks only when one is within reach of a ray (rare)
-        rays = dirs[:, P:]
-        if min(x, W - x, y, H - y) < r + prox_range:
-            near = S.box_depth(x, y, rays, W, H)
-        else:
-            near = self._far.copy()
-        if self._n_obstacle_edges:
-            np.minimum(near, t_ob[:, P:].min(axis=0), out=near)
-        if len(key) and key[:, P:].min() < reach:
-            t_lm = S.ray_circle_depth(x, y, rays, self._centres, self._radii)
-            np.minimum(near, t_lm.min(axis=0), out=near)
-        S.proximity_values(near, r, prox_range, out=ports["proximity"])
-
-        theta_c = th + compass_sd * n_compass
-        code = angle_code(theta_c, ports["compass"].size, out=ports["compass"])
-        ds = S.step_length(x - x0, y - y0, 0.5 * (th0 + th)) * (1.0 + odo_sd * n_odo)
-        odo = ports["odometry"]
-        odo[0] = ds
-        odo[1] = theta_c % S.TWO_PI
-        np.multiply(code, ds, out=ports["odometry_code"])
-
-        fx, fy = self._feeder
-        left, right = S.odour_pair(x, y, th, lateral, forward, fx, fy, sigma)
-        odour = ports["odour"]
-        odour[0] = max(0.0, left + odour_sd * n_left)
-        odour[1] = max(0.0, right + odour_sd * n_right)
-
-        contact = ports["contact"]
-        contact[0] = 1.0 if S.discs_touch((x, y), r, self._nest, nest_r) else 0.0
-        contact[1] = 1.0 if S.discs_touch((x, y), r, self._feeder, feeder_r) else 0.0
+        self._sensing.sense(x0, y0, th0, x, y, th, noise, self._sensor_ports, self.pose)
 
     # ------------------------------------------------------------------ checkpoints
 
@@ -354,7 +273,7 @@ class Arena(Module):
         bit-identically. The module's random stream state is included as well, so the
         module is self-contained even if the simulator does not restore ``ctx.rng``.
         """
-        skip = ("params", "ctx", "_ports", "_last_outputs")
+        skip = ("params", "ctx", "_ports", "_last_outputs", "_sensor_ports")
         state = {k: v for k, v in self.__dict__.items() if k not in skip}
         return {
             "blob": pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL),
