@@ -241,3 +241,25 @@ def test_without_numba_the_numpy_backend_runs_with_a_notice(tmp_path):
     bad = subprocess.run([sys.executable, "-c", NO_NUMBA, "validate", str(path),
                           "--backend", "compiled"], capture_output=True, text=True, env=env)
     assert bad.returncode == 2 and "needs numba" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_rows_of_many_lengths_summed_four_at_a_time_give_the_same_bits():
+    text = """
+neurosim: 1
+seed: 5
+processes:
+  p:
+    groups:
+      a: {shape: 37, neuron: {type: random_spike, probability: 0.5}}
+      b: {shape: 23, neuron: {type: linear_threshold, persistence: 0.5}}
+connections:
+  - {source: a, target: b, pattern: {type: mapped, mode: all},
+     arborization: {type: random, count: 14}, synapse: {type: fixed, weight: 0.1}}
+  - {source: b, target: b, pattern: {type: mapped, mode: all}, delay: {type: uniform, value: 1},
+     synapse: {type: fixed, weight: -0.01}}
+"""
+    a, b = pair(text)
+    for _ in range(30):
+        a.run(1)
+        b.run(1)
+        same_state(a, b)

@@ -73,14 +73,16 @@ def _segment(program: Program, lo: int, hi: int, members: list[Operation]) -> Op
     run = K.run_segment
     code, fpar, ptr, col, val = (program.code_a, program.fpar_a, program.ptr, program.col,
                                  program.val)
-    pool, ring, modout, rand = program.built.pool, program.ring, program.built.modout, program.rand
+    pool, ring, modout = program.built.pool, program.ring, program.built.modout
+    rand, fire = program.rand, program.fire
     slot, depth = program.slot, program.depth
     failures = program.failures
 
     def step(t: int) -> None:
         for draw, out in draws:
             draw(out=out)
-        r = run(code, fpar, ptr, col, val, pool, ring, modout, rand, slot, depth, lo, hi, t)
+        r = run(code, fpar, ptr, col, val, pool, ring, modout, rand, fire, slot, depth, lo, hi,
+                t)
         if r >= 0:
             _fail(failures[r], t)
 
@@ -159,7 +161,8 @@ class Stretch:
                 n = max(n, 1)
             fail[0] = -1
             m = K.run_stretch(p.code_a, p.fpar_a, p.ptr, p.col, p.val, self.built.pool, p.ring,
-                              self.built.modout, p.rand, p.slot, p.depth, self.starts, t, n,
+                              self.built.modout, p.rand, p.fire, p.slot, p.depth, self.starts,
+                              t, n,
                               every, gather, rows, ticks, fail)
             if recorder is not None and m:
                 recorder.record_rows(ticks[:m], rows[:m, :width])

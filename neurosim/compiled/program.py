@@ -66,16 +66,26 @@ class Program:
         start = self._n_val
         v = np.ascontiguousarray(arr, dtype=np.float64).ravel()
         self._val.append(v)
-        self._col.append(np.zeros(v.size, np.int32) if cols is None else cols.astype(np.int32))
+        self._col.append(np.zeros(v.size, np.uint32) if cols is None else cols.astype(np.uint32))
         self._n_val += v.size
         return start
 
-    def matrix(self, indptr: np.ndarray, indices: np.ndarray, data: np.ndarray) -> tuple[int, int]:
-        """Append a CSR matrix; return (its row-pointer offset, its entry offset)."""
+    def matrix(self, indptr: np.ndarray, indices: np.ndarray, data: np.ndarray
+               ) -> tuple[int, int, int]:
+        """Append a CSR matrix's non-empty rows, by length (see :func:`.kernels._csr_add`).
+
+        Returns the offsets in ``ptr`` of their entry ranges and of their row indices, and
+        their number.
+        """
+        e0 = np.uint64(self.values(data, indices))
+        lengths = np.diff(indptr)
+        rows = np.flatnonzero(lengths)
+        rows = rows[np.argsort(lengths[rows], kind="stable")]
         p0 = self._n_ptr
-        self._ptr.append(np.asarray(indptr, dtype=np.int64))
-        self._n_ptr += indptr.size
-        return p0, self.values(data, indices)
+        self._ptr += [indptr[rows].astype(np.uint64) + e0, indptr[rows + 1].astype(np.uint64) + e0,
+                      rows.astype(np.uint64)]
+        self._n_ptr += 3 * rows.size
+        return p0, p0 + 2 * rows.size, int(rows.size)
 
     def draw_into(self, row: int, rng: np.random.Generator, n: int) -> int:
         """Reserve ``n`` draws of ``rng``, made before row ``row`` runs; return their offset."""
@@ -91,10 +101,11 @@ class Program:
 
         self.code_a = np.array(self.code, dtype=np.int64).reshape(-1, K.WIDTH)
         self.fpar_a = np.array(self.fpar, dtype=np.float64).reshape(-1, K.FWIDTH)
-        self.ptr = cat(self._ptr, np.int64)
-        self.col = cat(self._col, np.int32)  # aligned with val: entry k is (col[k], val[k])
+        self.ptr = cat(self._ptr, np.uint64)
+        self.col = cat(self._col, np.uint32)  # aligned with val: entry k is (col[k], val[k])
         self.val = cat(self._val, np.float64)
         self.rand = np.zeros(max(1, self._n_rand))
+        self.fire = np.zeros(max([1] + [b.size for b in self.built.batches]), dtype=np.bool_)
         self.ring = self.built.rings.reshape(-1)  # a view: the rings are C-contiguous
         self.slot = 3 * self.n
         self.depth = self.built.rings.shape[0]
@@ -132,13 +143,19 @@ class Program:
 
     def _inputs(self, plan: InputPlan) -> None:
         n = self.n
-        for ks, cs in plan.copies:
-            for k in range(ks.start, ks.stop):
-                self.emit(K.COPY, (k * n + cs.start, cs.stop - cs.start))
-        if plan.clear is not None:
-            ks, cs = plan.clear
-            for k in range(ks.start, ks.stop):
-                self.emit(K.CLEAR, (k * n + cs.start, cs.stop - cs.start))
+        copies = [(k * n + cs.start, cs.stop - cs.start) for ks, cs in plan.copies
+                  for k in range(ks.start, ks.stop)]
+        clears = [] if plan.clear is None else [
+            (k * n + plan.clear[1].start, plan.clear[1].stop - plan.clear[1].start)
+            for k in range(plan.clear[0].start, plan.clear[0].stop)]
+        if copies == clears:  # the usual case: every cell anything feeds is due
+            for off, size in copies:
+                self.emit(K.MOVE, (off, size))
+        else:
+            for off, size in copies:
+                self.emit(K.COPY, (off, size))
+            for off, size in clears:
+                self.emit(K.CLEAR, (off, size))
         for a, z in plan.adds:
             self.emit(K.ADD, (a, a, z - a))
 
@@ -188,5 +205,5 @@ class Program:
         x0 = self.offset(self.built.act)
         for term in block.terms:
             m = term.matrix
-            p0, e0 = self.matrix(m.indptr, m.indices, m.data)
-            self.emit(K.CSR, (p0, e0, m.shape[0], term.row0, x0 + term.col0, 1 + term.delay))
+            p0, r0, rows = self.matrix(m.indptr, m.indices, m.data)
+            self.emit(K.CSR, (p0, r0, rows, term.row0, x0 + term.col0, 1 + term.delay))
