@@ -70,7 +70,7 @@ def _membrane(e: np.ndarray, i: np.ndarray, v: np.ndarray, clip: bool, f: np.nda
 @jit
 def _mask(fire: np.ndarray, v: np.ndarray, u: np.ndarray, masked: bool, never: bool,
           th: float, cut: float) -> None:
-    """fire = [v ≥ threshold] and IQR's mask [u ≥ 1 − P] (when masked; none at P = 0)."""
+    """Set fire = [v ≥ threshold] and IQR's mask [u ≥ 1 − P] (if masked; none at P = 0)."""
     for j in range(v.size):
         fire[j] = not never and v[j] >= th and (not masked or u[j] >= cut)
 
