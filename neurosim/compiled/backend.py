@@ -18,8 +18,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import SimulationError
+from ..build.layout import Batch
 from ..ops import Operation
 from ..schedule import PHASES
+from ..types.neurons import Sigmoid
 from . import kernels as K
 from .program import Program
 
@@ -39,11 +41,14 @@ def compile_schedule(built: Built) -> None:
     assert sched is not None, "build() makes the schedule first"
     program = Program(built)
     spans: list[list[tuple[int, int, list[Operation]] | Operation]] = []
+    split = {id(b): _split_sigmoid(b) for b in built.batches if b.neuron.cls is Sigmoid}
     for ops in sched.ops:
+        ops = [x for op in ops for x in (split.get(id(op.what[1]), (op,))
+                                          if op.what and op.what[0] == "batch" else (op,))]
         # the groups' updates are independent of each other (each reads its own inputs):
-        # the compiled ones first, so they join the inputs' segment
-        ops = sorted(ops, key=lambda op: (_PHASE[op.phase],
-                                          op.phase == "groups" and not Program.lowers(op)))
+        # the compiled ones first, so they join the inputs' segment, then the sigmoids'
+        # membranes, the numpy updates (their tanh among them) and the sigmoids' outputs
+        ops = sorted(ops, key=lambda op: (_PHASE[op.phase], _rank(op)))
         items: list[tuple[int, int, list[Operation]] | Operation] = []
         run: list[Operation] = []
         lo = len(program.code)
@@ -64,6 +69,46 @@ def compile_schedule(built: Built) -> None:
                  for items in spans]
     built.program = program
     built.stretch = Stretch.of(built, program, spans)
+
+
+def _rank(op: Operation) -> int:
+    """The order of a groups-phase operation in the compiled schedule (0 for other phases)."""
+    if op.phase != "groups":
+        return 0
+    kind = op.what[0] if op.what else None
+    if kind == "sigmoid_pre":
+        return 1
+    if kind == "sigmoid_post":
+        return 3
+    return 0 if Program.lowers(op) else 2
+
+
+def _split_sigmoid(b: Batch) -> tuple[Operation, Operation, Operation]:
+    """A sigmoid update as membrane and k·(v − midpoint) (compiled), tanh (numpy), ½(1 + a).
+
+    numpy's float64 tanh is its own SIMD code, which compiled code cannot call; splitting
+    keeps every other step compiled and the result bit for bit the numpy path's.
+    """
+    names = ", ".join(g.name for g in b.groups)
+    act = b.states["act"]
+    reads = frozenset(f"{g.name}.{s}" for g in b.groups for s in g.states)
+    writes = frozenset(f"{g.name}.{s}" for g in b.groups for s in ("vm", "act", "exc_in",
+                                                                    "inh_in"))
+    paths = tuple(g.spec._path for g in b.groups)
+
+    def tanh(t: int) -> None:
+        np.tanh(act, out=act)
+
+    def compiled(t: int) -> None:  # pragma: no cover - lowered, run by its segment
+        raise RuntimeError("runs inside a compiled segment")
+
+    return (Operation(f"IntegrateGroup({names}): sigmoid membrane", "groups", compiled, reads,
+                      writes, sources=paths, what=("sigmoid_pre", b)),
+            Operation(f"IntegrateGroup({names}): tanh", "groups", tanh, reads,
+                      frozenset({f"{g.name}.act" for g in b.groups}), sources=paths),
+            Operation(f"IntegrateGroup({names}): sigmoid output", "groups", compiled, reads,
+                      frozenset({f"{g.name}.act" for g in b.groups}), sources=paths,
+                      what=("sigmoid_post", b)))
 
 
 def _segment(program: Program, lo: int, hi: int, members: list[Operation]) -> Operation:

@@ -34,6 +34,8 @@ LINEAR_THRESHOLD = 10  # e, i, v, a, n, rand, flags | fpar: gE, gI, prs, vm_min,
 INTEGRATE_FIRE = 11  # as LINEAR_THRESHOLD | fpar[7]: spike height, fpar[8]: reset drop
 RANDOM_SPIKE = 12  # a, n, rand, flags | fpar[0]: amplitude, fpar[6]: 1-P
 PYRAMIDAL = 13  # e, i, m, v, a, shunt, backprop, n | fpar: prs, threshold, reset
+SIGMOID_PRE = 14  # e, i, v, a, n, flags | fpar: gE, gI, prs, vm_min, vm_max, midpoint, k
+SIGMOID_POST = 15  # a, n: a = ½(1 + a), after numpy's tanh(a) (see backend._split_sigmoid)
 STIMULUS = 20  # act, n, values (into val), first, last (-1: none), every, mode (0/1/2)
 GUARD = 21  # n: the sum of pool[0:n] must be finite
 CSR = 30  # p0, r0, rows, y0, x0, lag: ring slot (t+lag) mod R [y0:] += M @ pool[x0:]
@@ -166,6 +168,17 @@ def _row(code: np.ndarray, fpar: np.ndarray, ptr: np.ndarray, col: np.ndarray,
                 a[j] = height if fired[j] else 0.0
                 if fired[j] and drop != 0.0:
                     v[j] = v[j] - drop
+    elif op == SIGMOID_PRE:  # membrane, then a = k·(v − midpoint), as Sigmoid's step
+        n = c[5]
+        v, a = pool[c[3]:c[3] + n], pool[c[4]:c[4] + n]
+        _membrane(pool[c[1]:c[1] + n], pool[c[2]:c[2] + n], v, c[6] & CLIP != 0, f)
+        mid, k = f[5], f[6]
+        for j in range(n):
+            a[j] = (v[j] - mid) * k
+    elif op == SIGMOID_POST:
+        a = pool[c[1]:c[1] + c[2]]
+        for j in range(c[2]):
+            a[j] = (a[j] + 1.0) * 0.5
     elif op == RANDOM_SPIKE:
         n, rr, flags, amp = c[2], c[3], c[4], f[0]
         a = pool[c[1]:c[1] + n]

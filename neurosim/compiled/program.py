@@ -120,7 +120,7 @@ class Program:
             return not obj.extra
         if kind == "batch":
             return obj.neuron.cls in COMPILED_TYPES
-        return kind in ("stimulus", "guard", "linear")
+        return kind in ("stimulus", "guard", "linear", "sigmoid_pre", "sigmoid_post")
 
     def lower(self, op: Operation) -> bool:
         """Append the rows of ``op``; False (nothing appended) when only its step can run it."""
@@ -133,6 +133,15 @@ class Program:
             self._batch(obj, op)
         elif kind == "stimulus":
             self._stimulus(obj)
+        elif kind == "sigmoid_pre":
+            p = obj.neuron.params
+            s = {name: self.offset(arr) for name, arr in obj.states.items()}
+            self.emit(K.SIGMOID_PRE, (s["exc_in"], s["inh_in"], s["vm"], s["act"], obj.size,
+                                      K.CLIP if p.clip else 0),
+                      (p.exc_gain, p.inh_gain, p.persistence, p.vm_min, p.vm_max, p.midpoint,
+                       2.0 * p.slope))  # k as Sigmoid.make_step computes it
+        elif kind == "sigmoid_post":
+            self.emit(K.SIGMOID_POST, (self.offset(obj.states["act"]), obj.size))
         elif kind == "guard":
             groups = tuple(self.built.groups.values())
             self.emit(K.GUARD, (self.built.pool.size,),
