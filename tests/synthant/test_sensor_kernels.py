@@ -46,18 +46,31 @@ def _sensings(arena: Arena, present: np.ndarray) -> list[NumpySensing]:
 
 
 def _poses(arena: Arena, present: np.ndarray, n: int, seed: int):
-    """Poses anywhere in the arena, and as many close to a landmark (proximity, occlusion)."""
+    """Poses anywhere in the arena, as many close to a landmark (proximity, occlusion) and as
+    many near an obstacle's corner, on one of its edges or on an edge's line (grazing rays)."""
     rng = np.random.default_rng(seed)
     lay = arena.layout
     centres = arena.landmarks.positions[present]
-    for i in range(2 * n):
-        if i % 2 and len(centres):
+    for i in range(3 * n):
+        if i % 3 == 1 and len(centres):
             x, y = centres[rng.integers(len(centres))] + rng.uniform(-0.15, 0.15, 2)
+        elif i % 3 == 2 and lay.obstacles:
+            poly = lay.obstacles[rng.integers(len(lay.obstacles))]
+            k = rng.integers(len(poly))
+            a, b = poly[k], poly[(k + 1) % len(poly)]
+            u = rng.random()
+            if u < 0.3:  # on the edge's line, beyond its ends
+                x, y = a + (b - a) * rng.choice([-1.0, 1.0]) * rng.uniform(1.01, 3.0)
+            elif u < 0.6:  # on the edge (touching the obstacle)
+                x, y = a + (b - a) * rng.uniform(0.01, 0.99)
+            else:
+                x, y = a + rng.uniform(-0.1, 0.1, 2)
+            x, y = min(max(x, 0.02), lay.width - 0.02), min(max(y, 0.02), lay.height - 0.02)
         else:
             x, y = rng.uniform(0.02, lay.width - 0.02), rng.uniform(0.02, lay.height - 0.02)
         th = float(rng.uniform(-20.0, 20.0))  # unwrapped, as the physics leaves it
         x0, y0, th0 = x - 0.005 * rng.normal(), y - 0.005 * rng.normal(), th - 0.05 * rng.normal()
-        noise = rng.standard_normal(arena._noise_cols) * (3.0 if i % 3 else 1.0)
+        noise = rng.standard_normal(arena._noise_cols) * (3.0 if i % 2 else 1.0)
         yield float(x0), float(y0), th0, float(x), float(y), th, noise
 
 
@@ -85,7 +98,7 @@ def test_compiled_sensing_is_the_numpy_sensing_bit_for_bit(case):
     arena = _arena(CASES[case])
     for k, (which, present) in enumerate(_present_sets(arena)):
         reference, fast = _sensings(arena, present)
-        for pose in _poses(arena, present, 150, seed=k):
+        for pose in _poses(arena, present, 100, seed=k):
             for name, want, got in zip(PORTS + ("pose",), _read(reference, arena, pose),
                                        _read(fast, arena, pose), strict=True):
                 assert _same(got, want), (case, which, name, pose[3:6])

@@ -76,6 +76,8 @@ class Arena(Module):
         self._sensor_ports = tuple(self._ports[name] for name in PORTS)
         self._sensing = make_sensing(p, self.layout)
         self._nest = (float(self.layout.nest[0]), float(self.layout.nest[1]))
+        m = p.motor
+        self._motor = (m.v_max, m.omega_max, m.speed_noise, m.omega_noise)
 
         # noise columns: speed, omega, compass, odometry, odour L, odour R, hue per landmark
         self._noise_cols = 6 + len(self.layout.names)
@@ -229,15 +231,17 @@ class Arena(Module):
 
     def _move(self, motor: np.ndarray | None, noise: np.ndarray) -> None:
         """Turn the motor rates into a noisy (v, omega) and run the physics for one tick."""
-        p = self.params.motor
+        v_max, omega_max, speed_noise, omega_noise = self._motor
         if motor is None:
             v = w = 0.0
         else:
-            f, b, left, right = (min(1.0, max(0.0, u)) for u in motor.tolist())
-            v = p.v_max * (f - b)
-            w = p.omega_max * (left - right)
-        v *= 1.0 + p.speed_noise * float(noise[0])
-        w += p.omega_noise * float(noise[1])
+            f, b, left, right = motor.tolist()
+            # each rate clipped to [0, 1]
+            v = v_max * (min(1.0, max(0.0, f)) - min(1.0, max(0.0, b)))
+            w = omega_max * (min(1.0, max(0.0, left)) - min(1.0, max(0.0, right)))
+        n_speed, n_omega = noise[:2].tolist()
+        v *= 1.0 + speed_noise * n_speed
+        w += omega_noise * n_omega
         self.world.drive(v, w, self.ctx.dt)
         self._last = self.world.pose()
 

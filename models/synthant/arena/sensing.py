@@ -36,6 +36,8 @@ class NumpySensing:
         The arena's parameters (robot, camera, proximity, compass, odometry, odour).
     layout : Layout
         The built layout (size, nest, feeder, obstacles, landmark radii).
+
+    :meth:`set_landmarks` gives the landmarks of each episode, before :meth:`sense`.
     """
 
     def __init__(self, params: ArenaParams, layout: Layout) -> None:
@@ -68,7 +70,6 @@ class NumpySensing:
                         p.odometry.noise, p.odour.lateral, p.odour.forward, p.odour.sigma,
                         p.odour.noise, layout.width, layout.height,
                         layout.nest_radius, layout.feeder_radius)
-        self.set_landmarks(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0, int), 0)
 
     def set_landmarks(self, centres: np.ndarray, radii: np.ndarray, hue_turns: np.ndarray,
                       present: np.ndarray, total: int) -> None:
@@ -162,7 +163,8 @@ class CompiledSensing(NumpySensing):
         super().__init__(params, layout)
         e = self._obstacle_edges
         self._seg = np.ascontiguousarray(np.stack(
-            [e.n_e[:, 0], e.n_e[:, 1], e.n_a[:, 0], e.n_a[:, 1], e.axe, e.ex, e.ey]))
+            [e.n_e[:, 0], e.n_e[:, 1], e.n_a[:, 0], e.n_a[:, 1], e.axe, e.ex, e.ey,
+             e.a[:, 0], e.a[:, 1], e.b[:, 0], e.b[:, 1]]))
         self._fused_seg = GEMM_FUSES if len(e) > 1 else GEMV_FUSES
         (r, prox_range, reach, compass_sd, odo_sd, lateral, forward, sigma, odour_sd, W, H,
          nest_r, feeder_r) = self._consts
@@ -175,7 +177,7 @@ class CompiledSensing(NumpySensing):
             # the squared touch distances, as discs_touch computes them
             "nest_touch": (r + nest_r) ** 2, "feeder_touch": (r + feeder_r) ** 2,
             "max_range": self._max_range, "hue_sd": self._hue_sd_turns,
-            "colour_kappa": self._colour[3],
+            "colour_kappa": self._colour[3], "fov": math.radians(params.camera.fov_deg),
         }
         self._kconsts = np.array([float(values[k]) for k in K.CONSTS])
         sector, sectors, channels, _ = self._colour
@@ -196,14 +198,15 @@ class CompiledSensing(NumpySensing):
         self._fused_lm = GEMM_FUSES if m > 1 else GEMV_FUSES
         self._work = np.zeros(K.work_shape(m, self._n_obstacle_edges,
                                            self._dirs_local.shape[1], self._n_channels))
+        # the kernel's arguments after the noise row, up to the pose: fixed for the episode
+        self._args = (self._dirs_local, self._n_pix, self._lm, self._hue_col, self._seg,
+                      self._sector, self._sectors, self._chan, self._phi, self._kconsts,
+                      self._fused_rot, self._fused_lm, self._fused_seg, self._work)
 
     def sense(self, x0: float, y0: float, th0: float, x: float, y: float, th: float,
               noise: np.ndarray, ports: tuple[np.ndarray, ...], pose: np.ndarray) -> None:
         """Write every sensor port (see :meth:`NumpySensing.sense`), in one kernel call."""
-        K.sense(x0, y0, th0, x, y, th, noise, self._dirs_local, self._n_pix, self._lm,
-                self._hue_col, self._seg, self._sector, self._sectors, self._chan, self._phi,
-                self._kconsts, self._fused_rot, self._fused_lm, self._fused_seg, self._work,
-                pose, *ports)
+        K.sense(x0, y0, th0, x, y, th, noise, *self._args, pose, *ports)
 
 
 def make_sensing(params: ArenaParams, layout: Layout,

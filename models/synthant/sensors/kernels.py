@@ -12,14 +12,15 @@ Array layouts (built once per episode or layout by the caller):
 ``lm``
     ``(4, M)`` present landmarks: centre x, centre y, radius squared, hue in turns.
 ``seg``
-    ``(7, S)`` one-sided obstacle edges (:class:`~synthant.sensors.rays.Segments`): the normal
-    ``n_e`` (2 rows), ``n_a`` (2 rows), ``a x e``, ``e_x``, ``e_y``.
+    ``(11, S)`` one-sided obstacle edges (:class:`~synthant.sensors.rays.Segments`): the normal
+    ``n_e`` (2 rows), ``n_a`` (2 rows), ``a x e``, ``e_x``, ``e_y``, ``a`` (2 rows), ``b`` (2).
 ``consts``
     the scalars, in the order of :data:`CONSTS`.
 ``work``
     float scratch of :func:`work_shape`: rows 0-1 the world ray directions, 2-6 per-landmark
     terms (offset x, y, ``sqrt(max(k, 0))``, ``k``, noisy hue), 7-9 per-edge terms, 10 the
-    hue tuning of one pixel, 11 on the landmark keys of the proximity rays.
+    hue tuning of one pixel, 11-13 per pixel the nearest landmark key, its hue and the nearest
+    edge depth, 14 on the landmark keys of the proximity rays.
 """
 
 from __future__ import annotations
@@ -37,7 +38,12 @@ from .fused import dot2
 CONSTS = ("robot_radius", "prox_range", "reach", "compass_sd", "odometry_sd", "odour_lateral",
           "odour_forward", "odour_sigma", "odour_sd", "width", "height", "nest_x", "nest_y",
           "feeder_x", "feeder_y", "nest_touch", "feeder_touch", "max_range", "hue_sd",
-          "colour_kappa")
+          "colour_kappa", "fov")
+
+
+#: angle (rad) by which a landmark's or an edge's extent is widened to choose the pixels to test:
+#: 1e4 times the largest rounding error of a test at the bounds the kernel checks
+_MARGIN = 1e-6
 
 
 def work_shape(landmarks: int, edges: int, rays: int, channels: int) -> tuple[int, int]:
@@ -46,7 +52,7 @@ def work_shape(landmarks: int, edges: int, rays: int, channels: int) -> tuple[in
     For ``M`` landmarks, ``S`` edges, ``N`` rays (pixels and proximity rays) and ``K`` hue
     channels.
     """
-    return 11 + landmarks, max(landmarks, edges, rays, channels)
+    return 14 + landmarks, max(landmarks, edges, rays, channels)
 
 
 @jit
@@ -216,22 +222,60 @@ def sense(x0, y0, th0, x, y, th, noise, local, n_pix, lm, hue_col, seg, sector, 
         work[8, q] = seg[3, q] + (-x)
         work[9, q] = seg[4, q] - (x * seg[6, q] - y * seg[5, q])
 
-    # the camera: nearest landmark key and nearest edge depth per pixel
+    # the camera: the nearest landmark key and edge depth per pixel. Each landmark and each
+    # front-facing edge is tested only on the pixels of its angular extent widened by
+    # _MARGIN, far beyond rounding: every other pixel's test is false, as a full scan finds.
+    fov = consts[20]
+    for j in range(n_pix):
+        work[11, j] = math.inf
+        work[12, j] = 0.0
+        work[13, j] = math.inf
+    for m in range(n_lm):
+        rx = work[2, m]
+        ry = work[3, m]
+        d2 = rx * rx + ry * ry
+        half = -1.0  # a full scan: from inside, or for a landmark too small to bound safely
+        centre = 0.0
+        if work[5, m] > 0.0 and lm[2, m] >= 1e-12 * d2:
+            half = math.asin(math.sqrt(lm[2, m] / d2)) + _MARGIN
+            centre = math.atan2(ry, rx)
+        win = _window(centre, half, th, fov, n_pix)
+        for w in range(3):
+            for j in range(win[2 * w], win[2 * w + 1] + 1):
+                key = dot2(rx, work[0, j], ry, work[1, j], fused_lm)
+                if key >= work[4, m]:
+                    if key < work[11, j]:
+                        work[11, j] = key
+                        work[12, j] = work[6, m]
+                    elif key == work[11, j]:  # a tie: numpy's matrix product sums the hues
+                        work[12, j] += work[6, m]
+    for q in range(n_seg):
+        axe = work[9, q]
+        if not axe < 0.0:  # a back face: never hit
+            continue
+        ax = seg[7, q] - x
+        ay = seg[8, q] - y
+        bx = seg[9, q] - x
+        by = seg[10, q] - y
+        half = -1.0  # a full scan: from near an end point, or nearly along the edge's line
+        centre = 0.0
+        if min(ax * ax + ay * ay, bx * bx + by * by) >= 1e-6:
+            alpha = math.atan2(ay, ax)
+            delta = math.atan2(by, bx) - alpha
+            delta -= TWO_PI * math.floor((delta + math.pi) / TWO_PI)
+            if abs(delta) < math.pi - 1e-3:
+                half = 0.5 * abs(delta) + _MARGIN
+                centre = alpha + 0.5 * delta
+        win = _window(centre, half, th, fov, n_pix)
+        for w in range(3):
+            for j in range(win[2 * w], win[2 * w + 1] + 1):
+                t = _edge_hit(work[0, j], work[1, j], seg, work, q, fused_seg)
+                if t < work[13, j]:
+                    work[13, j] = t
     limited = max_range < math.inf
     for j in range(n_pix):
-        ux = work[0, j]
-        uy = work[1, j]
-        tl = math.inf
-        hue = 0.0
-        for m in range(n_lm):
-            key = dot2(work[2, m], ux, work[3, m], uy, fused_lm)
-            if key >= work[4, m]:
-                if key < tl:
-                    tl = key
-                    hue = work[6, m]
-                elif key == tl:  # a tie: numpy's matrix product sums both hues
-                    hue += work[6, m]
-        to = _edge_depth(ux, uy, seg, work, fused_seg)
+        tl = work[11, j]
+        to = work[13, j]
         seen = 1.0 if tl < to else 0.0
         obstacle = n_seg > 0 and to < tl
         if limited:
@@ -239,8 +283,8 @@ def sense(x0, y0, th0, x, y, th, noise, local, n_pix, lm, hue_col, seg, sector, 
             if not tl <= max_range:
                 seen = 0.0
         cam_lm[j] = seen
-        cam_hue[j] = hue * seen
-        cam_occ[j] = seen + 1.0 if obstacle else seen
+        cam_hue[j] = work[12, j] * seen
+        cam_occ[j] = (seen + 1.0) if obstacle else seen
     colour_map(cam_lm, cam_hue, sector, sectors, chan, consts[19], work[10], colour)
 
     # proximity: walls when near one, obstacle edges, landmarks when one is within reach
@@ -254,7 +298,7 @@ def sense(x0, y0, th0, x, y, th, noise, local, n_pix, lm, hue_col, seg, sector, 
             key = dot2(work[2, m], ux, work[3, m], uy, fused_lm)
             if key < work[4, m]:
                 key = math.inf
-            work[11 + m, jj] = key
+            work[14 + m, jj] = key
             if key < key_min:
                 key_min = key
     gain = 1.0 / prox_range
@@ -272,7 +316,7 @@ def sense(x0, y0, th0, x, y, th, noise, local, n_pix, lm, hue_col, seg, sector, 
                 near = to
         if key_min < reach:
             for m in range(n_lm):
-                key = work[11 + m, jj]
+                key = work[14 + m, jj]
                 if key < math.inf:
                     disc = key * key - work[5, m]
                     t = key - math.sqrt(disc if disc > 0.0 else 0.0)
@@ -316,15 +360,47 @@ def sense(x0, y0, th0, x, y, th, noise, local, n_pix, lm, hue_col, seg, sector, 
 
 
 @jit
+def _edge_hit(ux, uy, seg, work, q, fused):
+    # depth of the ray (ux, uy) to the front face of edge q, inf if it misses
+    # (ray_segment_depth's test)
+    den = dot2(seg[0, q], ux, seg[1, q], uy, fused)
+    lam = dot2(work[7, q], ux, work[8, q], uy, fused)
+    axe = work[9, q]
+    if den < 0.0 and lam <= 0.0 and lam >= den and axe < 0.0:
+        return axe / den
+    return math.inf
+
+
+@jit
 def _edge_depth(ux, uy, seg, work, fused):
-    # nearest front-face hit of the ray (ux, uy) on the edges (ray_segment_depth's test)
+    # nearest front-face hit of the ray (ux, uy) on all edges
     to = math.inf
     for q in range(seg.shape[1]):
-        den = dot2(seg[0, q], ux, seg[1, q], uy, fused)
-        lam = dot2(work[7, q], ux, work[8, q], uy, fused)
-        axe = work[9, q]
-        if den < 0.0 and lam <= 0.0 and lam >= den and axe < 0.0:
-            t = axe / den
+        if work[9, q] < 0.0:
+            t = _edge_hit(ux, uy, seg, work, q, fused)
             if t < to:
                 to = t
     return to
+
+
+@jit
+def _window(centre, half, th, fov, n_pix):
+    """Pixel index ranges ``(lo, hi)`` x 3 of the directions within ``half`` of ``centre``.
+
+    ``centre`` is allocentric, the heading ``th``; the three ranges are the interval and its
+    copies a turn either side (the pixels' angles lie within one turn), each clipped to the
+    pixels and empty when ``lo > hi``. ``half < 0`` gives all pixels (a full scan).
+    """
+    if half < 0.0:
+        return 0, n_pix - 1, 0, -1, 0, -1
+    e = centre - th
+    e -= TWO_PI * math.floor((e + math.pi) / TWO_PI)
+    scale = n_pix / fov
+    start = 0.5 * fov
+    lo0 = max(0, math.ceil((e - half - TWO_PI + start) * scale - 0.5))
+    hi0 = min(n_pix - 1, math.floor((e + half - TWO_PI + start) * scale - 0.5))
+    lo1 = max(0, math.ceil((e - half + start) * scale - 0.5))
+    hi1 = min(n_pix - 1, math.floor((e + half + start) * scale - 0.5))
+    lo2 = max(0, math.ceil((e - half + TWO_PI + start) * scale - 0.5))
+    hi2 = min(n_pix - 1, math.floor((e + half + TWO_PI + start) * scale - 0.5))
+    return lo0, hi0, lo1, hi1, lo2, hi2
