@@ -249,3 +249,31 @@ def test_driver_workers_are_reused_single_threaded_processes(monkeypatch):
     env = {o.job.name: o.value for o in outcomes if not o.job.name.startswith("j")}
     assert env == {"env": ONE_THREAD["NUMBA_NUM_THREADS"], "omp": "1"}
     assert os.environ["NUMBA_NUM_THREADS"] == "2" and "OMP_NUM_THREADS" not in os.environ
+
+
+def _run_counting_kernel_loads(path, seed, out):
+    """A job: one sweep run; the process and its compiled kernels' loads and compiles so far."""
+    import os
+
+    from neurosim.compiled import kernels
+    from neurosim.sweep import run_one
+
+    status = run_one(path, seed, [FIXED], out)["status"]
+    loads = sum(sum(d.stats.cache_hits.values()) + sum(d.stats.cache_misses.values())
+                for d in vars(kernels).values() if hasattr(d, "stats"))
+    return os.getpid(), status, loads
+
+
+def test_workers_load_the_compiled_kernels_once_for_many_runs(system, tmp_path):
+    pytest.importorskip("numba")
+    jobs = [Job(f"run{s}", _run_counting_kernel_loads, (str(system), s, str(tmp_path / f"{s}.h5")))
+            for s in range(4)]
+    outcomes = run_jobs(jobs, workers=2)
+    by_pid: dict[int, list[int]] = {}
+    for o in sorted(outcomes, key=lambda o: o.job.name):
+        pid, status, loads = o.value
+        assert status == "complete"
+        by_pid.setdefault(pid, []).append(loads)
+    assert len(by_pid) <= 2
+    for loads in by_pid.values():  # the first run of a worker loads (or compiles), no other
+        assert loads[0] >= 1 and set(loads) == {loads[0]}
