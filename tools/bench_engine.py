@@ -173,7 +173,7 @@ def bench_size(n: int, args, dram: float) -> dict:
             b = numpy_b if name == "numpy" else build_backend(n, name, threads)
             if b is None:
                 return None
-            row["build_s"].setdefault(name, b[1])
+            row["build_s"][name if threads == 1 else f"{name} {threads}t"] = b[1]
             return neurosim_loop(b[0]), 0
         return make
 
@@ -204,7 +204,7 @@ def bench_size(n: int, args, dram: float) -> dict:
             row["skipped"].append(name)
             continue
         loop, lag = made
-        row["setup_s"][name] = time.perf_counter() - t0
+        row["setup_s"][name] = row["build_s"].get(name, time.perf_counter() - t0)
         row["same"][name] = check(loop, expected, lag, exact)
         loops[name] = loop
     steps = args.steps or max(20, int(2_000_000 / n))
