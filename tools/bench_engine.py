@@ -32,13 +32,14 @@ bandwidth of a numpy copy of 200 MB (DRAM), and the same over a copy of the step
 Usage::
 
     python tools/bench_engine.py [--sizes 100 1000 10000] [--repeats 3] [--threads 2]
-                                 [--peers nengo annarchy] [--steps S]
+                                 [--peers nengo annarchy] [--steps S] [--clock wall|cpu]
 """
 
 from __future__ import annotations
 
 import argparse
 import gc
+import re
 import statistics
 import sys
 import tempfile
@@ -128,17 +129,23 @@ def calibrate(run: Callable[[int], None], steps: int) -> int:
     return steps if dt >= MIN_SECONDS else int(steps * MIN_SECONDS / max(dt, 1e-6)) + 1
 
 
-def interleaved(runs: dict[str, Callable[[int], None]], steps: int,
-                repeats: int) -> dict[str, float]:
+def clock_of(name: str, cpu: bool) -> Callable[[], float]:
+    """The process's CPU time with ``--clock cpu``, except for a threaded run (wall time)."""
+    return time.perf_counter if not cpu or re.search(r" \d+t$", name) else time.process_time
+
+
+def interleaved(runs: dict[str, Callable[[int], None]], steps: int, repeats: int,
+                cpu: bool = False) -> dict[str, float]:
     """Median steps/s of each run, timed round-robin: repeat r times every run once."""
     counts = {k: calibrate(f, steps) for k, f in runs.items()}
     rates: dict[str, list[float]] = {k: [] for k in runs}
     for _ in range(repeats):
         for k, f in runs.items():
+            clock = clock_of(k, cpu)
             gc.collect()
-            t0 = time.perf_counter()
+            t0 = clock()
             f(counts[k])
-            rates[k].append(counts[k] / (time.perf_counter() - t0))
+            rates[k].append(counts[k] / (clock() - t0))
     return {k: statistics.median(v) for k, v in rates.items()}
 
 
@@ -208,8 +215,9 @@ def bench_size(n: int, args, dram: float) -> dict:
         row["same"][name] = check(loop, expected, lag, exact)
         loops[name] = loop
     steps = args.steps or max(20, int(2_000_000 / n))
-    row["rate"] = interleaved({k: v.run for k, v in loops.items()}, steps, args.repeats)
-    row["record_cost"] = record_cost(n, steps, args.repeats)
+    cpu = args.clock == "cpu"
+    row["rate"] = interleaved({k: v.run for k, v in loops.items()}, steps, args.repeats, cpu)
+    row["record_cost"] = record_cost(n, steps, args.repeats, cpu)
     streamed, gathered = bytes_per_step(net)
     row["bytes"] = (streamed, gathered)
     if streamed >= 8 << 20:
@@ -217,7 +225,7 @@ def bench_size(n: int, args, dram: float) -> dict:
     return row
 
 
-def record_cost(n: int, steps: int, repeats: int) -> float | None:
+def record_cost(n: int, steps: int, repeats: int, cpu: bool) -> float | None:
     """1 - (steps/s recording pop.act every tick) / (steps/s without), default backend."""
     plain, rec = build_backend(n, "compiled"), build_backend(n, "compiled", record=True)
     if plain is None or rec is None:
@@ -227,15 +235,16 @@ def record_cost(n: int, steps: int, repeats: int) -> float | None:
         recorder = make_recorder(rec[0], f"{d}/bench_{n}.h5")
         recorder.open()
         r = interleaved({"plain": neurosim_loop(plain[0]).run,
-                         "rec": neurosim_loop(rec[0], recorder).run}, steps, repeats)
+                         "rec": neurosim_loop(rec[0], recorder).run}, steps, repeats, cpu)
         recorder.close()
     return 1 - r["rec"] / r["plain"]
 
 
-def report(row: dict, threads: int) -> str:
+def report(row: dict, threads: int, clock: str) -> str:
     r = row["rate"]
+    per = "per CPU second (threaded: per second)" if clock == "cpu" else "per second"
     lines = [f"N={row['N']:,} ({2 * row['N']:,} cells, {row['synapses']:,} synapses): "
-             "steps/s, median of interleaved repeats"]
+             f"steps {per}, median of interleaved repeats"]
     for name, rate in r.items():
         extra = f"   x floor {rate / r['floor']:5.2f}" if "floor" in r else ""
         lines.append(f"  {name:14s} {rate:>12,.0f}{extra}   result {row['same'][name]:8s} "
@@ -276,6 +285,9 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, default=1,
                     help="also run the threaded variants (compiled, numba, ANNarchy)")
     ap.add_argument("--peers", nargs="*", default=list(PEERS), choices=list(PEERS))
+    ap.add_argument("--clock", choices=["wall", "cpu"], default="wall",
+                    help="cpu: time single-threaded runs by the process's CPU time, which "
+                         "the other processes of a loaded machine disturb less")
     args = ap.parse_args(argv)
     build_backend(10, "numpy")  # the first build imports the types: keep it out of the figures
     dram = copy_bandwidth(400_000_000)
@@ -284,7 +296,7 @@ def main(argv=None):
     for n in args.sizes:
         row = bench_size(n, args, dram)
         rows.append(row)
-        print(report(row, args.threads), flush=True)
+        print(report(row, args.threads, args.clock), flush=True)
     return rows
 
 

@@ -6,14 +6,15 @@ the numpy backend, the compiled one, or both side by side (the repeats interleav
 load of the machine hits both alike; the ratio compiled / numpy is printed). Then once more
 per backend with every operation wrapped in a timer, to split the tick into sensors, module
 other, groups, connections, physics, recording and the loop. The instrumented run is slower;
-its shares are applied to the plain run's tick time. Under the compiled backend a fused
+its shares are applied to the plain run's tick time. ``--clock cpu`` times the plain runs by
+the process's CPU time, for a machine loaded by other work. Under the compiled backend a fused
 segment, ``Compiled[...]``, runs inputs, groups, stimuli and the guard, or the connections,
 in one call: it is accounted by its operation's phase.
 
 Usage::
 
     python tools/bench_synthant.py [SYSTEM ...] [--backend numpy|compiled|both]
-                                   [--ticks 20000] [--repeats 3]
+                                   [--ticks 20000] [--repeats 3] [--clock wall|cpu]
 """
 
 from __future__ import annotations
@@ -50,18 +51,18 @@ def make(system: Path, out: Path, backend: str):
     return sim, rec
 
 
-def plain_rates(system: Path, backends: list[str], ticks: int, repeats: int,
-                tmp: Path) -> dict[str, float]:
+def plain_rates(system: Path, backends: list[str], ticks: int, repeats: int, tmp: Path,
+                clock=time.perf_counter) -> dict[str, float]:
     """Median ticks/s per backend, a fresh simulator per repeat, backends interleaved."""
     rates: dict[str, list[float]] = {b: [] for b in backends}
     for k in range(repeats):
         for b in backends:
             sim, rec = make(system, tmp / f"plain_{b}{k}.h5", b)
             sim.run(100, rec)  # warm up
-            t0 = time.perf_counter()
+            t0 = clock()
             start = sim.tick
             sim.run(ticks, rec)
-            rates[b].append((sim.tick - start) / (time.perf_counter() - t0))
+            rates[b].append((sim.tick - start) / (clock() - t0))
             rec.close()
     return {b: statistics.median(v) for b, v in rates.items()}
 
@@ -118,6 +119,9 @@ def main(argv=None):
     ap.add_argument("--backend", choices=["numpy", "compiled", "both"], default="both")
     ap.add_argument("--ticks", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--clock", choices=["wall", "cpu"], default="wall",
+                    help="cpu: time the plain runs by the process's CPU time (the recorder's "
+                         "writer thread included), which a loaded machine disturbs less")
     args = ap.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
@@ -126,10 +130,13 @@ def main(argv=None):
     for system in map(Path, args.systems):
         with tempfile.TemporaryDirectory() as d:
             tmp = Path(d)
-            rates = plain_rates(system, backends, args.ticks, args.repeats, tmp)
+            clock = time.process_time if args.clock == "cpu" else time.perf_counter
+            rates = plain_rates(system, backends, args.ticks, args.repeats, tmp, clock)
             shares = {b: breakdown(system, b, args.ticks, tmp) for b in backends}
-        print(f"{system.relative_to(ROOT) if system.is_relative_to(ROOT) else system}: ticks/s "
-              f"with recording on, one core (median of {args.repeats} x {args.ticks} ticks)")
+        per = "CPU second" if args.clock == "cpu" else "second"
+        print(f"{system.relative_to(ROOT) if system.is_relative_to(ROOT) else system}: ticks per "
+              f"{per} with recording on, one core (median of {args.repeats} x {args.ticks} "
+              "ticks)")
         for b in backends:
             tick_us = 1e6 / rates[b]
             print(f"  {b:8s} {rates[b]:8,.0f} ticks/s ({tick_us:.1f} us/tick):  " + ",  ".join(
