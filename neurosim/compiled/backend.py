@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import SimulationError
 from ..build.layout import Batch
+from ..errors import SimulationError
 from ..ops import Operation
 from ..schedule import PHASES
 from ..types.neurons import Sigmoid
@@ -72,7 +72,7 @@ def compile_schedule(built: Built) -> None:
 
 
 def _rank(op: Operation) -> int:
-    """The order of a groups-phase operation in the compiled schedule (0 for other phases)."""
+    """Return the place of a groups-phase operation in the compiled order (0: other phases)."""
     if op.phase != "groups":
         return 0
     kind = op.what[0] if op.what else None
@@ -84,7 +84,7 @@ def _rank(op: Operation) -> int:
 
 
 def _split_sigmoid(b: Batch) -> tuple[Operation, Operation, Operation]:
-    """A sigmoid update as membrane and k·(v − midpoint) (compiled), tanh (numpy), ½(1 + a).
+    """Split a sigmoid update: membrane, k·(v − midpoint) (compiled); tanh (numpy); ½(1 + a).
 
     numpy's float64 tanh is its own SIMD code, which compiled code cannot call; splitting
     keeps every other step compiled and the result bit for bit the numpy path's.

@@ -38,9 +38,14 @@ SIGMOID_PRE = 14  # e, i, v, a, n, flags | fpar: gE, gI, prs, vm_min, vm_max, mi
 SIGMOID_POST = 15  # a, n: a = ½(1 + a), after numpy's tanh(a) (see backend._split_sigmoid)
 STIMULUS = 20  # act, n, values (into val), first, last (-1: none), every, mode (0/1/2)
 GUARD = 21  # n: the sum of pool[0:n] must be finite
-CSR = 30  # p0, r0, rows, y0, x0, lag: ring slot (t+lag) mod R [y0:] += M @ pool[x0:]
+CSR = 30  # p0, r0, rows, y0, x0, lag, in val: ring slot (t+lag) mod R [y0:] += M @ x[x0:],
+#            x the pool, or val when ``in val`` (a learning connection's outputs)
+LEARN = 31  # n, pre, post, delay, src, size, D, hist, w, out, rule, flags | lr, decay, lo, hi
+#             (see _learn)
+HEBBIAN, SHUNT = 0, 1  # the rules of LEARN
+HAS_MIN, HAS_MAX, DECAY = 1, 2, 4  # its flags
 
-WIDTH = 10  # columns of ``code``
+WIDTH = 13  # columns of ``code``
 FWIDTH = 10  # columns of ``fpar``
 
 # flags of the firing types: clip on; P == 0 (the mask silences every cell)
@@ -79,7 +84,7 @@ def _mask(fire: np.ndarray, v: np.ndarray, u: np.ndarray, masked: bool, never: b
 
 @jit
 def _csr_add(ptr: np.ndarray, col: np.ndarray, val: np.ndarray, c: np.ndarray,
-             pool: np.ndarray, ring: np.ndarray, y0: int) -> None:
+             x: np.ndarray, y: np.ndarray) -> None:
     """y[i] += Σ_k val[k]·x[col[k]] over row i, summed from y[i] in row order.
 
     Each row is summed in the order of scipy's ``csr_matvec``, which the numpy path calls:
@@ -95,8 +100,6 @@ def _csr_add(ptr: np.ndarray, col: np.ndarray, val: np.ndarray, c: np.ndarray,
     rs = ptr[c[1]:c[1] + n]
     re = ptr[c[1] + n:c[1] + 2 * n]
     ri = ptr[c[2]:c[2] + n]
-    x = pool[c[5]:]
-    y = ring[y0:]
     one = np.uint64(1)
     i = 0
     while i < n:
@@ -121,6 +124,50 @@ def _csr_add(ptr: np.ndarray, col: np.ndarray, val: np.ndarray, c: np.ndarray,
                 k += one
             y[ri[i]] = s
             i += 1
+
+
+@jit
+def _learn(col: np.ndarray, val: np.ndarray, pool: np.ndarray, c: np.ndarray, f: np.ndarray,
+           t: int) -> None:
+    """Run a learning connection's synapses: x, feedback y, rule, outputs (iqr.md §3.4-3.5).
+
+    ``col`` holds per synapse its pre cell's ``act`` (an absolute pool index), its post cell
+    and its delay; ``val`` its weights and outputs and, for delays, the ring of the feedback
+    state's last D values (D = 1 + the largest delay): y_s = F_post(t − d_s). The operations
+    are those of the numpy types, per synapse and in their order::
+
+        hebbian:  dw = (y·lr)·x [− (w·decay)·y];  w = clip(w + dw);  out = w·x
+        shunt:    out = x·y
+    """
+    n, size, depth = c[1], c[6], c[7]
+    pre, post, lag = col[c[2]:c[2] + n], col[c[3]:c[3] + n], col[c[4]:c[4] + n]
+    src = pool[c[5]:c[5] + size]
+    out = val[c[10]:c[10] + n]
+    w = val[c[9]:c[9] + n]
+    delayed = c[8] >= 0
+    hist = val[c[8]:c[8] + depth * size] if delayed else val[0:0]
+    r = t % depth
+    if delayed:
+        hist[r * size:(r + 1) * size] = src
+    rule, flags = c[11], c[12]
+    lr, decay, lo, hi = f[0], f[1], f[2], f[3]
+    for s in range(n):
+        x = pool[pre[s]]
+        y = hist[((r - lag[s] + depth) % depth) * size + post[s]] if delayed else src[post[s]]
+        if rule == SHUNT:
+            out[s] = x * y
+            continue
+        dw = y * lr
+        dw = dw * x
+        if flags & DECAY:
+            dw = dw - w[s] * decay * y
+        ws = w[s] + dw
+        if flags & HAS_MIN and ws < lo:  # np.maximum, then np.minimum: NaN kept
+            ws = lo
+        if flags & HAS_MAX and ws > hi:
+            ws = hi
+        w[s] = ws
+        out[s] = ws * x
 
 
 @jit
@@ -229,7 +276,10 @@ def _row(code: np.ndarray, fpar: np.ndarray, ptr: np.ndarray, col: np.ndarray,
         if not np.isfinite(s0 + s1 + s2 + s3):
             return False
     elif op == CSR:
-        _csr_add(ptr, col, val, c, pool, ring, ((t + c[6]) % depth) * slot + c[4])
+        x = val[c[5]:] if c[7] else pool[c[5]:]
+        _csr_add(ptr, col, val, c, x, ring[((t + c[6]) % depth) * slot + c[4]:])
+    elif op == LEARN:
+        _learn(col, val, pool, c, f, t)
     return True
 
 

@@ -15,18 +15,21 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..build.layout import Batch
+from ..ops.connections import output_sums
 from ..ops.groups import InputPlan, raise_nonfinite
 from ..types.neurons import IntegrateFire, LinearThreshold, PyramidalApicalShunt, RandomSpike
+from ..types.synapses import ApicalShunt, Hebbian
 from . import kernels as K
 
 if TYPE_CHECKING:
-    from ..build import Built, LinearBlock
+    from ..build import Built, Connection, LinearBlock
     from ..ops import Operation
 
 #: a callable raising the error of a program row that must fail, given the tick
 Failure = Callable[[int], None]
 #: the neuron types with a compiled update (the exact classes: a subclass may change the step)
 COMPILED_TYPES = (LinearThreshold, IntegrateFire, RandomSpike, PyramidalApicalShunt)
+COMPILED_SYNAPSES = (Hebbian, ApicalShunt)
 
 
 class Program:
@@ -44,6 +47,10 @@ class Program:
         self._n_ptr = self._n_val = self._n_rand = 0
         #: (draw, offset, n): this tick's uniform draws of the groups with a mask, per row
         self.draws: dict[int, tuple[Callable[..., Any], int, int]] = {}
+        #: what an operation listed at several cycle positions placed in val once (by key)
+        self._placed: dict[tuple[str, int], Any] = {}
+        #: (owner dict, key, offset, shape): states that live in ``val`` once it exists
+        self._moved: list[tuple[dict[str, np.ndarray], str, int, tuple[int, ...]]] = []
 
     # -- assembling -------------------------------------------------------------------------
 
@@ -104,6 +111,8 @@ class Program:
         self.ptr = cat(self._ptr, np.uint64)
         self.col = cat(self._col, np.uint32)  # aligned with val: entry k is (col[k], val[k])
         self.val = cat(self._val, np.float64)
+        for owner, key, off, shape in self._moved:  # the states live in val from now on
+            owner[key] = self.val[off:off + int(np.prod(shape))].reshape(shape)
         self.rand = np.zeros(max(1, self._n_rand))
         self.fire = np.zeros(max([1] + [b.size for b in self.built.batches]), dtype=np.bool_)
         self.ring = self.built.rings.reshape(-1)  # a view: the rings are C-contiguous
@@ -120,6 +129,8 @@ class Program:
             return not obj.extra
         if kind == "batch":
             return obj.neuron.cls in COMPILED_TYPES
+        if kind == "learning":
+            return obj.spec.component("synapse").cls in COMPILED_SYNAPSES and len(obj.feedback) == 1
         return kind in ("stimulus", "guard", "linear", "sigmoid_pre", "sigmoid_post")
 
     def lower(self, op: Operation) -> bool:
@@ -146,6 +157,8 @@ class Program:
             groups = tuple(self.built.groups.values())
             self.emit(K.GUARD, (self.built.pool.size,),
                       failure=lambda t: raise_nonfinite(groups, t))
+        elif kind == "learning":
+            self._learning(obj)
         else:
             self._linear(obj)
         return True
@@ -210,9 +223,56 @@ class Program:
         self.emit(K.STIMULUS, (self.offset(act), act.size, self.values(values), spec.from_tick,
                                last, spec.every, mode))
 
+    def _learning(self, c: Connection) -> None:
+        """Emit the synapses' rule (one LEARN row), then their outputs per delay (CSR rows).
+
+        The connection's arrays are placed in ``val`` once (its weights and feedback ring live
+        there from then on), however many cycle positions list it.
+        """
+        if c.n == 0:
+            return
+        syn = c.spec.component("synapse")
+        p: Any = syn.params
+        ((fb, state),) = c.feedback.items()
+        src = c.target.states[state]
+        size, depth = c.target.size, int(c.delay.max()) + 1
+        key = ("learning", id(c))
+        if key not in self._placed:
+            pre = self.values(np.zeros(c.n), self.offset(c.source.states["act"]) + c.pre)
+            post = self.values(np.zeros(c.n), c.post)
+            lag = self.values(np.zeros(c.n), c.delay)
+            hist = -1
+            if depth > 1:
+                hist = self.values(c.history[fb])
+                self._moved.append((c.history, fb, hist, c.history[fb].shape))
+            out = self.values(np.zeros(c.n))
+            w = out
+            if syn.cls is Hebbian:
+                w = self.values(c.states["weight"])
+                self._moved.append((c.states, "weight", w, (c.n,)))
+            sums = [(lag_1, self.matrix(m.indptr, m.indices, m.data))
+                    for lag_1, m in output_sums(c)]
+            self._placed[key] = (pre, post, lag, hist, out, w, sums)
+        pre, post, lag, hist, out, w, sums = self._placed[key]
+        if syn.cls is Hebbian:
+            flags = ((K.HAS_MIN if p.w_min is not None else 0)
+                     | (K.HAS_MAX if p.w_max is not None else 0) | (K.DECAY if p.decay else 0))
+            floats = (p.learning_rate, p.decay, p.w_min or 0.0, p.w_max or 0.0)
+            rule = K.HEBBIAN
+        else:
+            flags, floats, rule = 0, (0.0, 0.0, 0.0, 0.0), K.SHUNT
+        self.emit(K.LEARN, (c.n, pre, post, lag, self.offset(src), size, depth, hist, w, out,
+                            rule, flags), floats)
+        row0 = c.kind * self.n + c.target.cells.start
+        for lag_1, (p0, r0, rows) in sums:
+            self.emit(K.CSR, (p0, r0, rows, row0, out, lag_1, 1))
+
     def _linear(self, block: LinearBlock) -> None:
         x0 = self.offset(self.built.act)
         for term in block.terms:
             m = term.matrix
-            p0, r0, rows = self.matrix(m.indptr, m.indices, m.data)
+            key = ("matrix", id(m))  # placed once, whatever cycle positions list it
+            if key not in self._placed:
+                self._placed[key] = self.matrix(m.indptr, m.indices, m.data)
+            p0, r0, rows = self._placed[key]
             self.emit(K.CSR, (p0, r0, rows, term.row0, x0 + term.col0, 1 + term.delay))

@@ -83,6 +83,21 @@ def propagate_linear(built: Built, block: LinearBlock) -> Operation:
                      sources=tuple(_connection_path(c) for c in conns), what=("linear", block))
 
 
+def output_sums(c: Connection) -> list[tuple[int, sp.csr_matrix]]:
+    """Return (1 + delay, matrix) per delay: a learning connection's outputs into its target.
+
+    ``matrix`` (target cells × synapses) holds the gains of the synapses of that delay;
+    ``matrix @ out`` is what reaches the target's ring slot (t + 1 + delay) mod R.
+    """
+    sums = []
+    for d in np.unique(c.delay):
+        sel = c.delay == d
+        m = sp.csr_matrix((c.gain[sel], (c.post[sel], np.flatnonzero(sel))),
+                          shape=(c.target.size, c.n))
+        sums.append((1 + int(d), m))
+    return sums
+
+
 def propagate_connection(built: Built, c: Connection) -> Operation:
     """PropagateConnection: a learning (non-linear) synapse's outputs into the target's ring."""
     syn = c.spec.component("synapse")
@@ -95,8 +110,10 @@ def propagate_connection(built: Built, c: Connection) -> Operation:
     writes = frozenset(synapses(c.name, s) for s in c.states)
     updates = frozenset({ring(c.target.name)})
     sources = (_connection_path(c),)
+    what = ("learning", c)
     if c.n == 0:
-        return Operation(name, "connections", lambda t: None, reads, writes, updates, sources)
+        return Operation(name, "connections", lambda t: None, reads, writes, updates, sources,
+                         what=what)
     rows = _ring_rows(built, c.kind * built.n_cells + c.target.cells.start, c.target.size)
     n = c.n
     x = np.zeros(n)
@@ -121,13 +138,7 @@ def propagate_connection(built: Built, c: Connection) -> Operation:
             idx = np.stack([((r - c.delay) % (max_d + 1)) * c.target.size + post
                             for r in range(max_d + 1)])
             past.append((src, y[fb], hist, hist.reshape(-1), idx))
-    sums = []
-    for d in np.unique(c.delay):
-        sel = c.delay == d
-        m = sp.csr_matrix((c.gain[sel], (post[sel], np.flatnonzero(sel))),
-                          shape=(c.target.size, n))
-        sums.append((1 + int(d), _matvec_add(m)))
-    all_sums = tuple(sums)
+    all_sums = tuple((lag, _matvec_add(m)) for lag, m in output_sums(c))
     undelayed, delayed = tuple(now), tuple(past)
     depth_fb = max_d + 1
 
@@ -143,4 +154,4 @@ def propagate_connection(built: Built, c: Connection) -> Operation:
         for lag, f in all_sums:
             f(out, rows[(t + lag) % depth])
 
-    return Operation(name, "connections", step, reads, writes, updates, sources)
+    return Operation(name, "connections", step, reads, writes, updates, sources, what=what)
