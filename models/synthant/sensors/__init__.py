@@ -17,8 +17,10 @@ Conventions
 
 The camera is computed analytically, not by casting rays through pymunk: one vectorised pass
 over all landmark circles and obstacle edges per tick (the walls, always behind everything,
-only matter to the proximity rays, where :func:`box_depth` gives them in closed form). That
-keeps the whole sensor suite at a few tens of microseconds per tick.
+only matter to the proximity rays, where :func:`box_depth` gives them in closed form). These
+numpy functions are the reference (and what the arena runs without numba, ~190 us per tick);
+:mod:`~synthant.sensors.kernels` computes the same ports, bit for bit, in one compiled call
+(~10 us per tick).
 
 Modules
 -------
@@ -29,8 +31,11 @@ Modules
 * :mod:`~synthant.sensors.proximity`: wall depths and the proximity ring's readings.
 * :mod:`~synthant.sensors.odour`: the feeder's odour field and the two odour sensors.
 * :mod:`~synthant.sensors.body`: the odometric step and disc contact.
+* :mod:`~synthant.sensors.kernels`: all of the above as one compiled kernel per tick.
+* :mod:`~synthant.sensors.fused`: 2-term dot products rounded as numpy's ``matmul`` rounds them.
 
-Every public name is importable from :mod:`synthant.sensors` itself, as the arena uses it.
+Every public name of the numpy modules is importable from :mod:`synthant.sensors` itself, as
+the arena uses it.
 """
 
 from ..popcode import TWO_PI

@@ -5,7 +5,8 @@ preallocated arrays (:func:`neurosim.plugin.jit`: numba when it imports, plain P
 otherwise), in the same order of floating-point operations, so the ports are bit-identical to
 the numpy path's: the 2-term dot products round as numpy's ``matmul`` does
 (:mod:`~synthant.sensors.fused`), the hue tuning's per-pixel sum is numpy's pairwise sum, and
-``%`` is the floor remainder of both Python and numpy. Nothing is allocated per call.
+``%`` is the floor remainder of both Python and numpy. Nothing is allocated per call (but for
+more than 128 hue channels, see :func:`pairwise_sum`).
 
 Array layouts (built once per episode or layout by the caller):
 
@@ -20,7 +21,7 @@ Array layouts (built once per episode or layout by the caller):
     float scratch of :func:`work_shape`: rows 0-1 the world ray directions, 2-6 per-landmark
     terms (offset x, y, ``sqrt(max(k, 0))``, ``k``, noisy hue), 7-9 per-edge terms, 10 the
     hue tuning of one pixel, 11-13 per pixel the nearest landmark key, its hue and the nearest
-    edge depth, 14 on the landmark keys of the proximity rays.
+    edge depth, 14 onwards the landmark keys of the proximity rays (one row per landmark).
 """
 
 from __future__ import annotations
