@@ -13,7 +13,7 @@ from neurosim.plugin import MODULES, ConfigError, Module, ModuleContext, Port
 from ..arena import Arena, ArenaFacts
 from ..levy import LevySearch
 from ..memory import AnswerGrid, ContextualMemory, EncounterResult, MemoryParams, mixture_density
-from ..popcode import decode_angle, decode_vector, vector_code
+from ..popcode import decode_angle, decode_vector, directions
 from .encounter import Encounter, encounter_at
 from .params import ARENA_FACTS, ContextualParams
 
@@ -80,6 +80,7 @@ class Contextual(Module):
         self.mode = np.zeros(1)
         self.position = np.zeros(2)
         self._vec = np.zeros(2)  # the target vector whose code is being written
+        self._ring = directions(nh)  # u_j, bound once: three codes per tick are made with it
         self._reset_run()
 
     # ------------------------------------------------------------------ the arena's facts
@@ -378,7 +379,7 @@ class Contextual(Module):
             arr.fill(0.0)
         else:
             self._vec[0], self._vec[1] = v
-            vector_code(self._vec, self.params.hda_cells, out=arr)
+            self._ring.dot(self._vec, out=arr)  # popcode.vector_code's h_j = u_j · v
 
     # ------------------------------------------------------------------ checkpoints
 
