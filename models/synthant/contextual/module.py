@@ -333,10 +333,10 @@ class Contextual(Module):
         return True
 
     def _emit_anchors(self) -> None:
-        anchors = self.search.anchors
-        for a in anchors[self._anchors_emitted:]:
+        new = self.search.anchors_from(self._anchors_emitted)
+        for a in new:
             self.ctx.emit("search_anchor", t=a.t, x=a.x, y=a.y, cause=a.cause)
-        self._anchors_emitted = len(anchors)
+        self._anchors_emitted += len(new)
 
     def _emit_search_end(self, reason: str) -> None:
         self.ctx.emit("search", phase="end", ended=reason, con=self.search.con,

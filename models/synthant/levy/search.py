@@ -105,7 +105,11 @@ class LevySearch:
     @property
     def anchors(self) -> list[AnchorEvent]:
         """Anchor history of the current (or last) search, for the ``search anchors`` events."""
-        return [AnchorEvent(*a) for a in self._anchors]
+        return self.anchors_from(0)
+
+    def anchors_from(self, start: int) -> list[AnchorEvent]:
+        """Return the anchors from index ``start`` on (the new ones, asked every search tick)."""
+        return [AnchorEvent(*a) for a in self._anchors[start:]]
 
     @property
     def theta(self) -> float:
