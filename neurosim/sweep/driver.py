@@ -236,8 +236,11 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
     with _one_thread_per_worker():
         try:
             if scheduler is None:
+                # no dashboard; the scheduler's HTTP endpoints on a free port (its default,
+                # 8787, may be another cluster's: dask then warns on stderr)
                 cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
-                                       processes=True, dashboard_address=None)
+                                       processes=True, dashboard_address=None,
+                                       scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
             try:
                 client = Client(scheduler if scheduler is not None else cluster, timeout=15)
             except OSError as exc:
