@@ -44,6 +44,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", choices=("numpy", "compiled"),
                    help="how ticks are computed: compiled (numba kernels; the default when "
                         "numba is installed) or numpy (the reference); same as --set backend=...")
+    p.add_argument("--threads", type=int, metavar="N",
+                   help="threads for the compiled backend's large connections (default 1; the "
+                        "results do not change); same as --set threads=N")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -133,6 +136,8 @@ def _load(args: argparse.Namespace, **kw: Any) -> SystemSpec:
     overrides = list(args.overrides)
     if args.backend:
         overrides.append(f"backend={args.backend}")
+    if args.threads is not None:
+        overrides.append(f"threads={args.threads}")
     spec = load(args.file, overrides, **kw)
     if resolve_backend(spec.backend, spec) == "numpy" and spec.backend is None:
         if not os.environ.get("NEUROSIM_BACKEND"):  # the default fell back: say so, once

@@ -263,3 +263,27 @@ connections:
         a.run(1)
         b.run(1)
         same_state(a, b)
+
+
+def test_large_connections_split_over_threads_give_the_same_bits():
+    text = """
+neurosim: 1
+seed: 2
+threads: 2
+processes:
+  p:
+    groups:
+      a: {shape: 600, neuron: {type: random_spike, probability: 0.5}}
+      b: {shape: 200, neuron: {type: linear_threshold, persistence: 0.5}}
+connections:
+  - {source: a, target: b, pattern: all_to_all, synapse: {type: fixed, weight: 0.01}}
+  - {source: a, target: b, pattern: all_to_all, delay: {type: random, max: 1},
+     synapse: {type: hebbian, learning_rate: 0.001}}
+"""
+    a, b = pair(text)
+    code = b.built.program.code_a
+    assert code[code[:, 0] == 30][:, 8].sum() >= 2  # the linear one and a learning delay
+    for _ in range(5):
+        a.run(1)
+        b.run(1)
+        same_state(a, b)

@@ -90,7 +90,7 @@ class Built:
 
 
 def build(spec: SystemSpec, seed: int | None = None, fuse: bool = True,
-          backend: str | None = None) -> Built:
+          backend: str | None = None, threads: int | None = None) -> Built:
     """Build a spec into arrays and the tick's operations.
 
     Parameters
@@ -106,6 +106,8 @@ def build(spec: SystemSpec, seed: int | None = None, fuse: bool = True,
         fused build is tested against; the results are bit-identical).
     backend : {"numpy", "compiled"}, optional
         Overrides ``spec.backend`` (see :func:`neurosim.compiled.resolve_backend`).
+    threads : int, optional
+        Overrides ``spec.threads``: threads for the compiled backend's large connections.
 
     Raises
     ------
@@ -118,6 +120,8 @@ def build(spec: SystemSpec, seed: int | None = None, fuse: bool = True,
     from ..schedule import make_schedule
 
     seed = spec.seed if seed is None else seed
+    if threads is not None:
+        spec = spec.model_copy(update={"threads": threads})
     groups = build_groups(spec, seed)
     batches = batch_groups(spec, groups, fuse)
     pool, layout, n_cells = allocate_pool(batches)

@@ -28,10 +28,32 @@ except ImportError:  # the numpy path and the uncompiled kernels are used
     numba = None
 
 HAVE_NUMBA = numba is not None
+#: numba's parallel range in a :func:`jit` kernel compiled with ``parallel=True``, else range
+prange = numba.prange if numba is not None else range
 
 
-def jit(fn: F) -> F:
-    """Return ``fn`` compiled by numba (nopython, cached on disk), or ``fn`` itself."""
+def jit(fn: F | None = None, *, parallel: bool = False, reassociate: bool = False) -> Any:
+    """Return ``fn`` compiled by numba (nopython, cached on disk), or ``fn`` itself.
+
+    ``parallel=True`` (as ``@jit(parallel=True)``) runs its :data:`prange` loops on numba's
+    threads (:func:`set_threads`). ``reassociate=True`` lets the compiler reorder additions
+    (so it can vectorise a sum), keeping NaN and inf: only for a sum whose rounding does not
+    matter, such as a test for finiteness.
+    """
+    def wrap(f: F) -> F:
+        if numba is None:
+            return f
+        return cast(F, numba.njit(cache=True, nogil=True, error_model="numpy",
+                                  parallel=parallel,
+                                  fastmath={"reassoc"} if reassociate else False)(f))
+
+    return wrap if fn is None else wrap(fn)
+
+
+def set_threads(n: int) -> int:
+    """Use ``n`` threads in parallel kernels (at most numba's pool size); return how many."""
     if numba is None:
-        return fn
-    return cast(F, numba.njit(cache=True, nogil=True, error_model="numpy")(fn))
+        return 1
+    n = max(1, min(n, numba.config.NUMBA_NUM_THREADS))
+    numba.set_num_threads(n)
+    return n

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .jit import jit
+from .jit import jit, prange
 
 # opcodes (column 0 of a program row) and what the other columns hold
 COPY = 1  # off, n: pool[off:off+n] = ring slot (t mod R)[off:off+n] (ReadInputs)
@@ -38,8 +38,9 @@ SIGMOID_PRE = 14  # e, i, v, a, n, flags | fpar: gE, gI, prs, vm_min, vm_max, mi
 SIGMOID_POST = 15  # a, n: a = ½(1 + a), after numpy's tanh(a) (see backend._split_sigmoid)
 STIMULUS = 20  # act, n, values (into val), first, last (-1: none), every, mode (0/1/2)
 GUARD = 21  # n: the sum of pool[0:n] must be finite
-CSR = 30  # p0, r0, rows, y0, x0, lag, in val: ring slot (t+lag) mod R [y0:] += M @ x[x0:],
-#            x the pool, or val when ``in val`` (a learning connection's outputs)
+CSR = 30  # p0, r0, rows, y0, x0, lag, in val, threads: ring slot (t+lag) mod R [y0:] +=
+#            M @ x[x0:], x the pool, or val when ``in val`` (a learning connection's outputs);
+#            rows split over numba's threads when ``threads``
 LEARN = 31  # n, pre, post, delay, src, size, D, hist, w, out, rule, flags | lr, decay, lo, hi
 #             (see _learn)
 HEBBIAN, SHUNT = 0, 1  # the rules of LEARN
@@ -88,42 +89,44 @@ def _csr_add(ptr: np.ndarray, col: np.ndarray, val: np.ndarray, c: np.ndarray,
     """y[i] += Σ_k val[k]·x[col[k]] over row i, summed from y[i] in row order.
 
     Each row is summed in the order of scipy's ``csr_matvec``, which the numpy path calls:
-    the same bits. Only rows with entries are stored, sorted by their length:
-    ``ptr[c[1]:]`` their first entries, ``ptr[c[1] + n:]`` their ends (absolute, into
-    ``val``/``col``), ``ptr[c[2]:]`` their row indices, n = ``c[3]``. An empty row adds
-    nothing (scipy stores y[i] back unchanged), and the rows are independent, so their order
-    changes no bit. Sorted, four rows of one length at a time are summed side by side, which
-    breaks the chain of dependent additions and lets the loop's length be predicted. ``ptr``
-    is uint64 and ``col`` uint32: no index needs numba's negative-index wraparound.
+    the same bits. Only the n = ``c[3]`` rows with entries are stored: ``ptr[c[1]:]`` their
+    first entries (absolute, into ``val``/``col``) and the end, ``ptr[c[2]:]`` their row
+    indices; an empty row adds nothing (scipy stores y[i] back unchanged). ``ptr`` is uint64
+    and ``col`` uint32: no index needs numba's negative-index wraparound, which halves the
+    loop's speed. (Summing four rows side by side, to break the chain of additions, was
+    measured slower: the loop is bound by its loads.)
     """
     n = c[3]
-    rs = ptr[c[1]:c[1] + n]
-    re = ptr[c[1] + n:c[1] + 2 * n]
+    rp = ptr[c[1]:c[1] + n + 1]
     ri = ptr[c[2]:c[2] + n]
-    one = np.uint64(1)
-    i = 0
-    while i < n:
-        length = re[i] - rs[i]
-        if i + 4 <= n and re[i + 3] - rs[i + 3] == length:  # sorted: rows i..i+3 alike
-            a0, a1, a2, a3 = rs[i], rs[i + 1], rs[i + 2], rs[i + 3]
-            s0, s1, s2, s3 = y[ri[i]], y[ri[i + 1]], y[ri[i + 2]], y[ri[i + 3]]
-            k = np.uint64(0)
-            while k < length:
-                s0 += val[a0 + k] * x[col[a0 + k]]
-                s1 += val[a1 + k] * x[col[a1 + k]]
-                s2 += val[a2 + k] * x[col[a2 + k]]
-                s3 += val[a3 + k] * x[col[a3 + k]]
-                k += one
-            y[ri[i]], y[ri[i + 1]], y[ri[i + 2]], y[ri[i + 3]] = s0, s1, s2, s3
-            i += 4
-        else:
-            s = y[ri[i]]
-            k = rs[i]
-            while k < re[i]:
-                s += val[k] * x[col[k]]
-                k += one
-            y[ri[i]] = s
-            i += 1
+    for i in range(n):
+        s = y[ri[i]]
+        for k in range(rp[i], rp[i + 1]):
+            s += val[k] * x[col[k]]
+        y[ri[i]] = s
+
+
+@jit(reassociate=True)
+def _sum(x: np.ndarray) -> float:
+    """Return Σ x in any order (a NaN or inf anywhere makes it non-finite, as it must)."""
+    s = 0.0
+    for j in range(x.size):
+        s += x[j]
+    return s
+
+
+@jit(parallel=True)
+def _csr_add_threads(ptr: np.ndarray, col: np.ndarray, val: np.ndarray, c: np.ndarray,
+                     x: np.ndarray, y: np.ndarray) -> None:
+    """:func:`_csr_add` with the rows split over numba's threads (each row in its order)."""
+    n = c[3]
+    rp = ptr[c[1]:c[1] + n + 1]
+    ri = ptr[c[2]:c[2] + n]
+    for i in prange(n):
+        s = y[ri[i]]
+        for k in range(rp[i], rp[i + 1]):
+            s += val[k] * x[col[k]]
+        y[ri[i]] = s
 
 
 @jit
@@ -190,10 +193,9 @@ def _row(code: np.ndarray, fpar: np.ndarray, ptr: np.ndarray, col: np.ndarray,
         ring[base + c[1]:base + c[1] + c[2]] = 0.0
     elif op == MOVE:
         off, n = c[1], c[2]
-        d, src = pool[off:off + n], ring[base + off:base + off + n]
-        for j in range(n):
-            d[j] = src[j]
-            src[j] = 0.0
+        src = ring[base + off:base + off + n]
+        pool[off:off + n] = src
+        src[:] = 0.0
     elif op == ADD:
         dst, src, n = c[1], c[2], c[3]
         d, m = pool[dst:dst + n], modout[src:src + n]
@@ -263,21 +265,16 @@ def _row(code: np.ndarray, fpar: np.ndarray, ptr: np.ndarray, col: np.ndarray,
                     a[j] = a[j] + x[j]
                 else:
                     a[j] = a[j] * x[j]
-    elif op == GUARD:  # any NaN or inf makes a sum non-finite; four sums break the chain
-        n4 = c[1] // 4 * 4
-        s0 = s1 = s2 = s3 = 0.0
-        for j in range(0, n4, 4):
-            s0 += pool[j]
-            s1 += pool[j + 1]
-            s2 += pool[j + 2]
-            s3 += pool[j + 3]
-        for j in range(n4, c[1]):
-            s0 += pool[j]
-        if not np.isfinite(s0 + s1 + s2 + s3):
+    elif op == GUARD:
+        if not np.isfinite(_sum(pool[:c[1]])):
             return False
     elif op == CSR:
         x = val[c[5]:] if c[7] else pool[c[5]:]
-        _csr_add(ptr, col, val, c, x, ring[((t + c[6]) % depth) * slot + c[4]:])
+        y = ring[((t + c[6]) % depth) * slot + c[4]:]
+        if c[8]:
+            _csr_add_threads(ptr, col, val, c, x, y)
+        else:
+            _csr_add(ptr, col, val, c, x, y)
     elif op == LEARN:
         _learn(col, val, pool, c, f, t)
     return True

@@ -20,6 +20,7 @@ from ..ops.groups import InputPlan, raise_nonfinite
 from ..types.neurons import IntegrateFire, LinearThreshold, PyramidalApicalShunt, RandomSpike
 from ..types.synapses import ApicalShunt, Hebbian
 from . import kernels as K
+from .jit import set_threads
 
 if TYPE_CHECKING:
     from ..build import Built, Connection, LinearBlock
@@ -27,6 +28,8 @@ if TYPE_CHECKING:
 
 #: a callable raising the error of a program row that must fail, given the tick
 Failure = Callable[[int], None]
+#: a connection's synapses (per delay) from which its rows are split over threads, if any
+THREADED_SYNAPSES = 50_000
 #: the neuron types with a compiled update (the exact classes: a subclass may change the step)
 COMPILED_TYPES = (LinearThreshold, IntegrateFire, RandomSpike, PyramidalApicalShunt)
 COMPILED_SYNAPSES = (Hebbian, ApicalShunt)
@@ -38,6 +41,7 @@ class Program:
     def __init__(self, built: Built):
         self.built = built
         self.n = built.n_cells
+        self.threads = set_threads(built.spec.threads) if built.spec.threads > 1 else 1
         self.code: list[list[int]] = []
         self.fpar: list[list[float]] = []
         self.failures: list[Failure | None] = []
@@ -79,20 +83,18 @@ class Program:
 
     def matrix(self, indptr: np.ndarray, indices: np.ndarray, data: np.ndarray
                ) -> tuple[int, int, int]:
-        """Append a CSR matrix's non-empty rows, by length (see :func:`.kernels._csr_add`).
+        """Append a CSR matrix's non-empty rows (see :func:`.kernels._csr_add`).
 
-        Returns the offsets in ``ptr`` of their entry ranges and of their row indices, and
+        Returns the offsets in ``ptr`` of their entry pointers and of their row indices, and
         their number.
         """
         e0 = np.uint64(self.values(data, indices))
-        lengths = np.diff(indptr)
-        rows = np.flatnonzero(lengths)
-        rows = rows[np.argsort(lengths[rows], kind="stable")]
+        rows = np.flatnonzero(np.diff(indptr))
+        starts = np.append(indptr[rows], indptr[-1]).astype(np.uint64) + e0
         p0 = self._n_ptr
-        self._ptr += [indptr[rows].astype(np.uint64) + e0, indptr[rows + 1].astype(np.uint64) + e0,
-                      rows.astype(np.uint64)]
-        self._n_ptr += 3 * rows.size
-        return p0, p0 + 2 * rows.size, int(rows.size)
+        self._ptr += [starts, rows.astype(np.uint64)]
+        self._n_ptr += 2 * rows.size + 1
+        return p0, p0 + rows.size + 1, int(rows.size)
 
     def draw_into(self, row: int, rng: np.random.Generator, n: int) -> int:
         """Reserve ``n`` draws of ``rng``, made before row ``row`` runs; return their offset."""
@@ -250,7 +252,7 @@ class Program:
             if syn.cls is Hebbian:
                 w = self.values(c.states["weight"])
                 self._moved.append((c.states, "weight", w, (c.n,)))
-            sums = [(lag_1, self.matrix(m.indptr, m.indices, m.data))
+            sums = [(lag_1, m.nnz, self.matrix(m.indptr, m.indices, m.data))
                     for lag_1, m in output_sums(c)]
             self._placed[key] = (pre, post, lag, hist, out, w, sums)
         pre, post, lag, hist, out, w, sums = self._placed[key]
@@ -264,8 +266,9 @@ class Program:
         self.emit(K.LEARN, (c.n, pre, post, lag, self.offset(src), size, depth, hist, w, out,
                             rule, flags), floats)
         row0 = c.kind * self.n + c.target.cells.start
-        for lag_1, (p0, r0, rows) in sums:
-            self.emit(K.CSR, (p0, r0, rows, row0, out, lag_1, 1))
+        for lag_1, nnz, (p0, r0, rows) in sums:
+            self.emit(K.CSR, (p0, r0, rows, row0, out, lag_1, 1,
+                              int(self.threads > 1 and nnz >= THREADED_SYNAPSES)))
 
     def _linear(self, block: LinearBlock) -> None:
         x0 = self.offset(self.built.act)
@@ -275,4 +278,5 @@ class Program:
             if key not in self._placed:
                 self._placed[key] = self.matrix(m.indptr, m.indices, m.data)
             p0, r0, rows = self._placed[key]
-            self.emit(K.CSR, (p0, r0, rows, term.row0, x0 + term.col0, 1 + term.delay))
+            self.emit(K.CSR, (p0, r0, rows, term.row0, x0 + term.col0, 1 + term.delay, 0,
+                              int(self.threads > 1 and m.nnz >= THREADED_SYNAPSES)))

@@ -182,6 +182,8 @@ class SystemSpec(Strict):
     seed: NonNegInt = 0
     #: the tick's backend (docs/design.md §3); None: compiled when numba imports, else numpy
     backend: Literal["numpy", "compiled"] | None = None
+    #: threads for the compiled backend's large connections (rows split; same results)
+    threads: PosInt = 1
     plugins: list[str] = []
     include: list[str] = []
     processes: dict[str, ProcessSpec] = {}
