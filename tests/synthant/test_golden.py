@@ -28,9 +28,14 @@ def golden(golden_tool):
         return dict(f)
 
 
-@pytest.fixture(scope="module")
-def now(golden_tool, tmp_path_factory):
-    return golden_tool.collect(tmp_path_factory.mktemp("golden"))
+@pytest.fixture(scope="module", params=["numpy", "compiled"])
+def now(request, golden_tool, tmp_path_factory):
+    """The golden recipe's trace, run on each backend (the two give the same bits)."""
+    if request.param == "compiled":
+        pytest.importorskip("numba")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("NEUROSIM_BACKEND", request.param)
+        return golden_tool.collect(tmp_path_factory.mktemp("golden"))
 
 
 def test_the_ant_reproduces_the_golden_trace(golden_tool, golden, now):
