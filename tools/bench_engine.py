@@ -269,8 +269,9 @@ def report(row: dict, threads: int, clock: str) -> str:
     for kind, bw in row.get("bandwidth", {}).items():
         for label, nbytes in (("streamed", streamed), ("streamed + gathers", streamed + gathered)):
             bound = bw / nbytes
-            best = max((k for k in r if k.startswith("compiled")), key=r.get, default=None)
-            of = f": {best} at {100 * r[best] / bound:.0f} %" if best else ""
+            of = ", ".join(f"{k} at {100 * v / bound:.0f} %" for k, v in r.items()
+                           if k.startswith("compiled"))
+            of = f": {of}" if of else ""
             lines.append(f"  {kind} bound ({bw / 1e9:.1f} GB/s copy, {label} "
                          f"{nbytes / 1e6:.1f} MB/step): {bound:,.0f} steps/s{of}")
     return "\n".join(lines)
