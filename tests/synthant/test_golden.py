@@ -28,14 +28,35 @@ def golden(golden_tool):
         return dict(f)
 
 
-@pytest.fixture(scope="module", params=["numpy", "compiled"])
-def now(request, golden_tool, tmp_path_factory):
-    """The golden recipe's trace, run on each backend (the two give the same bits)."""
-    if request.param == "compiled":
-        pytest.importorskip("numba")
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("NEUROSIM_BACKEND", request.param)
-        return golden_tool.collect(tmp_path_factory.mktemp("golden"))
+@pytest.fixture(scope="module")
+def runs(golden_tool, tmp_path_factory):
+    """The golden recipe's trace on each backend (compiled only where numba imports)."""
+    out = {}
+    for backend in ("numpy", "compiled"):
+        if backend == "compiled" and importlib.util.find_spec("numba") is None:
+            continue
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setenv("NEUROSIM_BACKEND", backend)
+            out[backend] = golden_tool.collect(tmp_path_factory.mktemp(f"golden_{backend}"))
+    return out
+
+
+@pytest.fixture(params=["numpy", "compiled"])
+def now(request, runs):
+    if request.param not in runs:
+        pytest.skip("numba is not installed")
+    return runs[request.param]
+
+
+def test_the_backends_give_the_same_bits(runs):
+    # the golden file is compared with a tolerance (BLAS rounding differs between machines);
+    # the two backends on one machine must agree exactly
+    if "compiled" not in runs:
+        pytest.skip("numba is not installed")
+    a, b = runs["numpy"], runs["compiled"]
+    assert a.keys() == b.keys()
+    for k in a:
+        assert a[k].dtype == b[k].dtype and a[k].tobytes() == b[k].tobytes(), k
 
 
 def test_the_ant_reproduces_the_golden_trace(golden_tool, golden, now):
