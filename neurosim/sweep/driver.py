@@ -246,7 +246,7 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
             except OSError as exc:
                 raise ConfigError(f"cannot connect to the dask scheduler {scheduler}: "
                                   f"{exc}") from None
-            running = as_completed()
+            running = as_completed(loop=client.loop)
 
             def hand_out() -> None:
                 # at least one job in flight: it waits for a worker to join an empty cluster
