@@ -112,24 +112,48 @@ def _split_sigmoid(b: Batch) -> tuple[Operation, Operation, Operation]:
 
 
 def _segment(program: Program, lo: int, hi: int, members: list[Operation]) -> Operation:
-    """One operation running program rows lo:hi: the members' work in one compiled call."""
+    """One operation running program rows lo:hi: the members' work in one compiled call.
+
+    A CSR row split over threads is a call of its own, in its place among the rows.
+    """
     draws = tuple((draw, program.rand[off:off + n])
                   for r, (draw, off, n) in sorted(program.draws.items()) if lo <= r < hi)
-    run = K.run_segment
     code, fpar, ptr, col, val = (program.code_a, program.fpar_a, program.ptr, program.col,
                                  program.val)
     pool, ring, modout = program.built.pool, program.ring, program.built.modout
     rand, fire = program.rand, program.fire
     slot, depth = program.slot, program.depth
     failures = program.failures
+    threaded = [r for r in range(lo, hi) if program.threaded(r)]
+    pieces = []  # (first row, end row) of one kernel call, or (row, -1) for a threaded row
+    start = lo
+    for r in threaded:
+        pieces += [(start, r), (r, -1)] if start < r else [(r, -1)]
+        start = r + 1
+    if start < hi:
+        pieces.append((start, hi))
+    run, run_threads = K.run_segment, K.run_csr_threads
 
-    def step(t: int) -> None:
-        for draw, out in draws:
-            draw(out=out)
-        r = run(code, fpar, ptr, col, val, pool, ring, modout, rand, fire, slot, depth, lo, hi,
-                t)
-        if r >= 0:
-            _fail(failures[r], t)
+    if len(pieces) == 1 and pieces[0][1] >= 0:  # the usual case: one call
+        def step(t: int) -> None:
+            for draw, out in draws:
+                draw(out=out)
+            r = run(code, fpar, ptr, col, val, pool, ring, modout, rand, fire, slot, depth, lo,
+                    hi, t)
+            if r >= 0:
+                _fail(failures[r], t)
+    else:
+        def step(t: int) -> None:
+            for draw, out in draws:
+                draw(out=out)
+            for a, b in pieces:
+                if b < 0:
+                    run_threads(code, ptr, col, val, pool, ring, slot, depth, a, t)
+                    continue
+                r = run(code, fpar, ptr, col, val, pool, ring, modout, rand, fire, slot, depth,
+                        a, b, t)
+                if r >= 0:
+                    _fail(failures[r], t)
 
     names = ", ".join(op.name for op in members)
     reads = frozenset().union(*(op.reads for op in members))
@@ -161,7 +185,7 @@ class Stretch:
         """Return the stretch runner of ``built``, or None when some tick needs Python."""
         if built.modules or built.spec.episodes is not None or built.spec.record.events:
             return None
-        if program.draws:
+        if program.draws or any(program.threaded(r) for r in range(len(program.code))):
             return None
         starts = [0]
         for items in spans:

@@ -36,14 +36,16 @@ def jit(fn: F | None = None, *, parallel: bool = False, reassociate: bool = Fals
     """Return ``fn`` compiled by numba (nopython, cached on disk), or ``fn`` itself.
 
     ``parallel=True`` (as ``@jit(parallel=True)``) runs its :data:`prange` loops on numba's
-    threads (:func:`set_threads`). ``reassociate=True`` lets the compiler reorder additions
+    threads (:func:`set_threads`); such a kernel compiles in every process (numba's cache of
+    parallel code has known faults: numba/numba#7522, #8578), and must be called from
+    Python, not from another kernel. ``reassociate=True`` lets the compiler reorder additions
     (so it can vectorise a sum), keeping NaN and inf: only for a sum whose rounding does not
     matter, such as a test for finiteness.
     """
     def wrap(f: F) -> F:
         if numba is None:
             return f
-        return cast(F, numba.njit(cache=True, nogil=True, error_model="numpy",
+        return cast(F, numba.njit(cache=not parallel, nogil=True, error_model="numpy",
                                   parallel=parallel,
                                   fastmath={"reassoc"} if reassociate else False)(f))
 

@@ -40,7 +40,7 @@ STIMULUS = 20  # act, n, values (into val), first, last (-1: none), every, mode 
 GUARD = 21  # n: the sum of pool[0:n] must be finite
 CSR = 30  # p0, r0, rows, y0, x0, lag, in val, threads: ring slot (t+lag) mod R [y0:] +=
 #            M @ x[x0:], x the pool, or val when ``in val`` (a learning connection's outputs);
-#            rows split over numba's threads when ``threads``
+#            when ``threads``, run by run_csr_threads instead, its rows split over threads
 LEARN = 31  # n, pre, post, delay, src, size, D, hist, w, out, rule, flags | lr, decay, lo, hi
 #             (see _learn)
 HEBBIAN, SHUNT = 0, 1  # the rules of LEARN
@@ -116,9 +116,18 @@ def _sum(x: np.ndarray) -> float:
 
 
 @jit(parallel=True)
-def _csr_add_threads(ptr: np.ndarray, col: np.ndarray, val: np.ndarray, c: np.ndarray,
-                     x: np.ndarray, y: np.ndarray) -> None:
-    """:func:`_csr_add` with the rows split over numba's threads (each row in its order)."""
+def run_csr_threads(code: np.ndarray, ptr: np.ndarray, col: np.ndarray, val: np.ndarray,
+                    pool: np.ndarray, ring: np.ndarray, slot: int, depth: int, r: int,
+                    t: int) -> None:
+    """Execute CSR row ``r`` at tick ``t`` with its rows split over numba's threads.
+
+    The result is :func:`_csr_add`'s: rows are independent and each is summed in its order.
+    A top-level call of its own (from Python, between segments): numba cannot load a cached
+    function that calls a parallel one (numba/numba#8578).
+    """
+    c = code[r]
+    x = val[c[5]:] if c[7] else pool[c[5]:]
+    y = ring[((t + c[6]) % depth) * slot + c[4]:]
     n = c[3]
     rp = ptr[c[1]:c[1] + n + 1]
     ri = ptr[c[2]:c[2] + n]
@@ -270,11 +279,7 @@ def _row(code: np.ndarray, fpar: np.ndarray, ptr: np.ndarray, col: np.ndarray,
             return False
     elif op == CSR:
         x = val[c[5]:] if c[7] else pool[c[5]:]
-        y = ring[((t + c[6]) % depth) * slot + c[4]:]
-        if c[8]:
-            _csr_add_threads(ptr, col, val, c, x, y)
-        else:
-            _csr_add(ptr, col, val, c, x, y)
+        _csr_add(ptr, col, val, c, x, ring[((t + c[6]) % depth) * slot + c[4]:])
     elif op == LEARN:
         _learn(col, val, pool, c, f, t)
     return True

@@ -121,6 +121,10 @@ class Program:
         self.slot = 3 * self.n
         self.depth = self.built.rings.shape[0]
 
+    def threaded(self, row: int) -> bool:
+        """Whether program row ``row`` is a CSR split over threads (run on its own)."""
+        return self.code[row][0] == K.CSR and bool(self.code[row][8])
+
     # -- lowering ---------------------------------------------------------------------------
 
     @staticmethod
