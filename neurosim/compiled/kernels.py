@@ -84,26 +84,33 @@ def _mask(fire: np.ndarray, v: np.ndarray, u: np.ndarray, masked: bool, never: b
 
 
 @jit
-def _csr_add(ptr: np.ndarray, col: np.ndarray, val: np.ndarray, c: np.ndarray,
-             x: np.ndarray, y: np.ndarray) -> None:
-    """y[i] += Σ_k val[k]·x[col[k]] over row i, summed from y[i] in row order.
+def _csr_rows(ptr: np.ndarray, col: np.ndarray, val: np.ndarray, c: np.ndarray,
+              x: np.ndarray, y: np.ndarray, lo: int, hi: int) -> None:
+    """Add rows lo..hi of CSR row ``c``: y[i] += Σ_k val[k]·x[col[k]], from y[i], in order.
 
     Each row is summed in the order of scipy's ``csr_matvec``, which the numpy path calls:
-    the same bits. Only the n = ``c[3]`` rows with entries are stored: ``ptr[c[1]:]`` their
+    the same bits. Only the ``c[3]`` rows with entries are stored: ``ptr[c[1]:]`` their
     first entries (absolute, into ``val``/``col``) and the end, ``ptr[c[2]:]`` their row
     indices; an empty row adds nothing (scipy stores y[i] back unchanged). ``ptr`` is uint64
     and ``col`` uint32: no index needs numba's negative-index wraparound, which halves the
     loop's speed. (Summing four rows side by side, to break the chain of additions, was
     measured slower: the loop is bound by its loads.)
     """
-    n = c[3]
-    rp = ptr[c[1]:c[1] + n + 1]
-    ri = ptr[c[2]:c[2] + n]
-    for i in range(n):
+    rp = ptr[c[1]:]
+    ri = ptr[c[2]:]
+    for i in range(lo, hi):
         s = y[ri[i]]
         for k in range(rp[i], rp[i + 1]):
             s += val[k] * x[col[k]]
         y[ri[i]] = s
+
+
+@jit
+def _csr_operands(c: np.ndarray, val: np.ndarray, pool: np.ndarray, ring: np.ndarray,
+                  slot: int, depth: int, t: int) -> tuple[np.ndarray, np.ndarray]:
+    """Return (x, y) of CSR row ``c`` at tick ``t``: its source and its ring slot's rows."""
+    x = val[c[5]:] if c[7] else pool[c[5]:]
+    return x, ring[((t + c[6]) % depth) * slot + c[4]:]
 
 
 @jit(reassociate=True)
@@ -121,21 +128,16 @@ def run_csr_threads(code: np.ndarray, ptr: np.ndarray, col: np.ndarray, val: np.
                     t: int) -> None:
     """Execute CSR row ``r`` at tick ``t`` with its rows split over numba's threads.
 
-    The result is :func:`_csr_add`'s: rows are independent and each is summed in its order.
+    The rows are independent and each is summed in its order: the same bits as one thread.
     A top-level call of its own (from Python, between segments): numba cannot load a cached
     function that calls a parallel one (numba/numba#8578).
     """
     c = code[r]
-    x = val[c[5]:] if c[7] else pool[c[5]:]
-    y = ring[((t + c[6]) % depth) * slot + c[4]:]
+    x, y = _csr_operands(c, val, pool, ring, slot, depth, t)
     n = c[3]
-    rp = ptr[c[1]:c[1] + n + 1]
-    ri = ptr[c[2]:c[2] + n]
-    for i in prange(n):
-        s = y[ri[i]]
-        for k in range(rp[i], rp[i + 1]):
-            s += val[k] * x[col[k]]
-        y[ri[i]] = s
+    parts = min(n, 64)
+    for j in prange(parts):
+        _csr_rows(ptr, col, val, c, x, y, j * n // parts, (j + 1) * n // parts)
 
 
 @jit
@@ -278,8 +280,8 @@ def _row(code: np.ndarray, fpar: np.ndarray, ptr: np.ndarray, col: np.ndarray,
         if not np.isfinite(_sum(pool[:c[1]])):
             return False
     elif op == CSR:
-        x = val[c[5]:] if c[7] else pool[c[5]:]
-        _csr_add(ptr, col, val, c, x, ring[((t + c[6]) % depth) * slot + c[4]:])
+        x, y = _csr_operands(c, val, pool, ring, slot, depth, t)
+        _csr_rows(ptr, col, val, c, x, y, 0, c[3])
     elif op == LEARN:
         _learn(col, val, pool, c, f, t)
     return True

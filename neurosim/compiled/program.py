@@ -83,7 +83,7 @@ class Program:
 
     def matrix(self, indptr: np.ndarray, indices: np.ndarray, data: np.ndarray
                ) -> tuple[int, int, int]:
-        """Append a CSR matrix's non-empty rows (see :func:`.kernels._csr_add`).
+        """Append a CSR matrix's non-empty rows (see :func:`.kernels._csr_rows`).
 
         Returns the offsets in ``ptr`` of their entry pointers and of their row indices, and
         their number.
