@@ -4,6 +4,7 @@ import re
 from pathlib import Path
 
 import pytest
+import yaml
 
 import neurosim
 from neurosim.cli import main
@@ -107,3 +108,32 @@ def test_dump_round_trip(root, name, tmp_path):
     again = neurosim.loads(text)
     assert neurosim.dump(again) == text
     assert again.model_dump() == spec.model_dump()
+
+
+SYSTEM_FILES = sorted((Path(__file__).parents[1] / "systems").rglob("*.yaml"))
+BAD_FILES = sorted((Path(__file__).parent / "bad").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", SYSTEM_FILES + BAD_FILES, ids=lambda p: p.name)
+def test_the_c_parser_reads_what_the_python_parser_reads(path):
+    # libyaml parses (several times faster); the Python parser is the reference
+    from neurosim.spec import yamlio
+
+    if yamlio._FastLoader is yamlio._Loader:
+        pytest.skip("PyYAML without libyaml")
+    try:
+        text = yamlio.read_text(path)
+    except ConfigError:
+        return  # refused before parsing (binary, empty, tabs)
+
+    def outcome(cls):
+        try:
+            return yamlio._parse(cls, text, str(path))
+        except ConfigError as exc:
+            return type(exc)
+    fast, slow = outcome(yamlio._FastLoader), outcome(yamlio._Loader)
+    assert fast == slow
+    data = slow[0] if isinstance(slow, tuple) else None
+    if isinstance(data, dict):
+        assert yamlio.dump(data) == yaml.safe_dump(data, sort_keys=False,
+                                                   default_flow_style=None, allow_unicode=True)

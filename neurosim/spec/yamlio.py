@@ -31,23 +31,32 @@ class _Loader(yaml.SafeLoader):
     """
 
 
-_Loader.yaml_implicit_resolvers = {
-    first: [(tag, rx) for tag, rx in resolvers if tag not in (
-        "tag:yaml.org,2002:bool", "tag:yaml.org,2002:float")]
-    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
-)
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(
-        r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?
-        |[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""",
-        re.X,
-    ),
-    list("-+0123456789."),
-)
+#: The same loader on libyaml's C parser (same nodes, marks and data; several times faster).
+#: A file it refuses is parsed again with :class:`_Loader`, whose messages are the ones users
+#: see (libyaml words some of them differently).
+_FastLoader: type[Any] = (
+    type("_FastLoader", (yaml.CSafeLoader,), {}) if hasattr(yaml, "CSafeLoader") else _Loader)
+_Dumper: type[Any] = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+_cls: Any
+for _cls in dict.fromkeys((_Loader, _FastLoader)):  # once each (the same without libyaml)
+    _cls.yaml_implicit_resolvers = {
+        first: [(tag, rx) for tag, rx in resolvers if tag not in (
+            "tag:yaml.org,2002:bool", "tag:yaml.org,2002:float")]
+        for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    }
+    _cls.add_implicit_resolver(
+        "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+        list("tTfF"))
+    _cls.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(
+            r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?
+            |[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""",
+            re.X,
+        ),
+        list("-+0123456789."),
+    )
 
 
 def _loc(path: str, mark: Any) -> Location:
@@ -118,7 +127,16 @@ def parse(text: str, path: str) -> tuple[Any, Positions]:
     positions : Positions
         The location of every key and value, by key path.
     """
-    loader = _Loader(text)
+    try:
+        return _parse(_FastLoader, text, path)
+    except ConfigError:
+        if _FastLoader is _Loader:
+            raise
+        return _parse(_Loader, text, path)  # raises again, in the Python parser's words
+
+
+def _parse(cls: type[Any], text: str, path: str) -> tuple[Any, Positions]:
+    loader = cls(text)
     positions: Positions = {}
     try:
         node = loader.get_single_node()
@@ -143,7 +161,7 @@ def parse(text: str, path: str) -> tuple[Any, Positions]:
 _PLAIN_TAGS = ("tag:yaml.org,2002:map", "tag:yaml.org,2002:seq")
 
 
-def _convert(loader: _Loader, node: yaml.Node, at: tuple, path: str, pos: Positions) -> Any:
+def _convert(loader: Any, node: yaml.Node, at: tuple, path: str, pos: Positions) -> Any:
     if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)) and node.tag not in _PLAIN_TAGS:
         raise ConfigError(
             f"tag '{node.tag}' is not allowed; only plain YAML data is allowed "
@@ -192,4 +210,5 @@ def parse_scalar(text: str, where: Location) -> Any:
 
 def dump(data: Any) -> str:
     """Write plain data as block-style YAML that :func:`parse` reads back to the same data."""
-    return yaml.safe_dump(data, sort_keys=False, default_flow_style=None, allow_unicode=True)
+    return yaml.dump(data, Dumper=_Dumper, sort_keys=False, default_flow_style=None,
+                     allow_unicode=True)
