@@ -22,6 +22,7 @@ run: $(BIN)/neurosim
 	$(BIN)/neurosim inspect $(TRACE)
 
 test: $(BIN)/neurosim
+	$(BIN)/python -m neurosim.compiled.warm systems/synthant.yaml systems/examples/delay_line.yaml
 	$(BIN)/python -m pytest -n 2 -p no:cacheprovider
 
 test-slow: $(BIN)/neurosim

@@ -32,6 +32,10 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from synthant.paper.legs import experiment
+
+import neurosim
+from neurosim.compiled.warm import warm_up
 from neurosim.jsonio import write_json, write_text
 from neurosim.sweep import Job, Outcome, parse_seeds, run_jobs
 from neurosim.sweep.driver import default_workers
@@ -163,6 +167,8 @@ def main(argv: list[str] | None = None) -> int:
     for k in args.experiments:
         (out / k / "traces").mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    for k in args.experiments:  # compiled here once, so the workers only load the kernels
+        warm_up(neurosim.load(experiment(EXPERIMENTS[k])))
     outcomes = execute(out, jobs(out, args.experiments, seeds, args.quick), args.workers,
                        not args.quiet)
     errors = [f"{o.job.args[0]} seed {o.job.args[1]}: {o.error}" for o in outcomes if not o.ok]

@@ -160,6 +160,7 @@ def sweep(path: str | Path, seeds: str | int | Iterable[int],
     """
     require_distributed()
     from .. import __version__
+    from ..compiled.warm import warm_up
     from ..spec import yamlio
     from ..spec.load import dump
 
@@ -173,6 +174,7 @@ def sweep(path: str | Path, seeds: str | int | Iterable[int],
     runs = plan(seed_list, texts)
     specs = _validate(str(path), runs, seed_list[0])
     spec0 = specs[0]
+    warm_up(spec0)  # the workers then load the compiled kernels instead of all compiling them
 
     def expected_yaml(r: dict) -> str:  # the system_yaml attr a direct run writes
         spec = specs[r["combo"]].model_copy(update={"seed": r["seed"]})
