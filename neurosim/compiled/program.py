@@ -1,10 +1,10 @@
 """Lowering: the tick's operations into rows of the compiled program (:mod:`.kernels`).
 
-:func:`lower` turns one operation into program rows, or returns False when only its numpy
-step can run it: a module, an event detector, a learning connection, a sigmoid group (numpy's
-float64 tanh is its own SIMD code, which compiled code cannot call: the compiled result would
-differ in the last bit), a plugin neuron type, a second module port into one group. Those run
-as they are, between compiled segments.
+:meth:`Program.lower` turns one operation into program rows, or returns False when only its
+numpy step can run it: a module, an event detector, a plugin neuron or synapse type, a second
+module port into one group. Those run as they are, between compiled segments, and so does the
+``tanh`` of a sigmoid (numpy's float64 tanh is its own SIMD code, which compiled code cannot
+call: the result would differ in the last bit; see ``backend._split_sigmoid``).
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..build.layout import Batch
+from ..errors import BuildError
 from ..ops.connections import output_sums
 from ..ops.groups import InputPlan, raise_nonfinite
 from ..types.neurons import IntegrateFire, LinearThreshold, PyramidalApicalShunt, RandomSpike
@@ -76,6 +77,9 @@ class Program:
         """Append values to ``val`` (and their column indices, 0 if none); return the start."""
         start = self._n_val
         v = np.ascontiguousarray(arr, dtype=np.float64).ravel()
+        if cols is not None and cols.size and int(cols.max()) >= 2**32:  # col is uint32
+            raise BuildError("the system is too large for the compiled backend's 32-bit "
+                             "indices (choose backend: numpy)")
         self._val.append(v)
         self._col.append(np.zeros(v.size, np.uint32) if cols is None else cols.astype(np.uint32))
         self._n_val += v.size
