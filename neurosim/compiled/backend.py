@@ -231,8 +231,7 @@ class Stretch:
             fail[0] = -1
             m = K.run_stretch(p.code_a, p.fpar_a, p.ptr, p.col, p.val, self.built.pool, p.ring,
                               self.built.modout, p.rand, p.fire, p.slot, p.depth, self.starts,
-                              t, n,
-                              every, gather, rows, ticks, fail)
+                              t, n, every, gather, rows, ticks, fail)
             if recorder is not None and m:
                 recorder.record_rows(ticks[:m], rows[:m, :width])
             if fail[0] >= 0:
