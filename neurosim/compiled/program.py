@@ -230,7 +230,10 @@ class Program:
         values = np.broadcast_to(np.asarray(spec.values, dtype=np.float64).ravel(), act.shape)
         mode = {"clamp": K.CLAMP, "add": K.ADD_TO, "multiply": K.MULTIPLY}[spec.mode]
         last = -1 if spec.to_tick is None else spec.to_tick
-        self.emit(K.STIMULUS, (self.offset(act), act.size, self.values(values), spec.from_tick,
+        key = ("stimulus", i)  # listed at every cycle position; its values placed once
+        if key not in self._placed:
+            self._placed[key] = self.values(values)
+        self.emit(K.STIMULUS, (self.offset(act), act.size, self._placed[key], spec.from_tick,
                                last, spec.every, mode))
 
     def _learning(self, c: Connection) -> None:
