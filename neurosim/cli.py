@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _load(args: argparse.Namespace, **kw: Any) -> SystemSpec:
-    from .compiled import NO_NUMBA_NOTICE, resolve_backend
+    from .compiled import HAVE_NUMBA, NO_NUMBA_NOTICE
     from .spec import load
 
     overrides = list(args.overrides)
@@ -139,9 +139,8 @@ def _load(args: argparse.Namespace, **kw: Any) -> SystemSpec:
     if args.threads is not None:
         overrides.append(f"threads={args.threads}")
     spec = load(args.file, overrides, **kw)
-    if resolve_backend(spec.backend, spec) == "numpy" and spec.backend is None:
-        if not os.environ.get("NEUROSIM_BACKEND"):  # the default fell back: say so, once
-            print(NO_NUMBA_NOTICE, file=sys.stderr)
+    if not (HAVE_NUMBA or spec.backend or os.environ.get("NEUROSIM_BACKEND")):
+        print(NO_NUMBA_NOTICE, file=sys.stderr)  # the default fell back to numpy: say so, once
     return spec
 
 
