@@ -14,7 +14,7 @@ WORKERS     ?= 2
 $(BIN)/neurosim: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev,plot,sweep,compiled]'
+	$(BIN)/pip install --quiet -e '.[dev,plot,sweep,compiled,view,nwb,xarray]'
 	@touch $@
 
 run: $(BIN)/neurosim
