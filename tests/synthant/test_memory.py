@@ -276,7 +276,7 @@ def test_eq12_decay_at_d_half():
 
 
 def test_eq12_linear_growth_capped():
-    m = ContextualMemory()
+    m = ContextualMemory(MemoryParams(confirm="per_encounter"))
     known(m)
     m.r[0] = 0.5
     res = encounter_at(m, [1.0 + 0.06 * D, 1.0], tick=5)  # d = d_thr: still a confirmation
@@ -284,6 +284,22 @@ def test_eq12_linear_growth_capped():
     assert res.r_after == pytest.approx(0.7)
     assert encounter_at(m, [1.0, 1.0], tick=50).r_after == pytest.approx(0.9)
     assert encounter_at(m, [1.0, 1.0], tick=90).r_after == 1.0
+
+
+def test_eq12_confirms_once_per_run_and_decays_at_every_violation():
+    m = ContextualMemory()  # confirm: per_run
+    known(m)
+    m.r[0] = 0.1
+    assert encounter_at(m, [1.0, 1.0], tick=5).r_after == pytest.approx(0.3)
+    assert encounter_at(m, [1.0, 1.0], tick=50).r_after == pytest.approx(0.3)  # the same run
+    moved = [1.0 + 0.5 * D, 1.0]
+    assert encounter_at(m, moved, tick=60).r_after == pytest.approx(0.3 * math.exp(-1))
+    assert encounter_at(m, moved, tick=70).r_after == pytest.approx(0.3 * math.exp(-2))
+    again = ContextualMemory.from_state(m.state())  # the run's confirmations survive a checkpoint
+    assert encounter_at(again, [1.0, 1.0], tick=80).r_after == pytest.approx(0.3 * math.exp(-2))
+    again.start_run(again.run + 1)
+    assert encounter_at(again, [1.0, 1.0], tick=90).r_after == pytest.approx(
+        0.3 * math.exp(-2) + 0.2)
 
 
 def test_eq12_fires_once_per_encounter_event():

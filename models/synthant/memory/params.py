@@ -32,6 +32,9 @@ class MemoryParams(Params):
         Discrepancy threshold of eq. 12 and the Rule A growth step (F7: 0.2).
     reliability_rule : {"exp_linear", "frequency"}
         Rule A (eq. 12, default) or Rule B (running mean of binary outcomes, Table I).
+    confirm : {"per_run", "per_encounter"}
+        Rule A's growth: by η at the first confirming encounter of an identity in a run only
+        (default: later sightings in that run repeat the same evidence), or at every one.
     r_low : float
         An encounter with r (before the update) below this is a low-confidence violation.
     path_weight : {"eq10", "mean_r"}
@@ -64,6 +67,7 @@ class MemoryParams(Params):
     d_thr: float = Field(0.06, ge=0.0, le=1.0, description="eq. 12 discrepancy threshold")
     eta: float = Field(0.2, ge=0.0, le=1.0, description="Rule A linear growth step (F7)")
     reliability_rule: Literal["exp_linear", "frequency"] = "exp_linear"
+    confirm: Literal["per_run", "per_encounter"] = "per_run"
     r_low: float = Field(0.5, ge=0.0, le=1.0, description="low-confidence threshold")
     path_weight: Literal["eq10", "mean_r"] = "eq10"
     t_ret_mode: Literal["segment_last_seen", "sequence_acq"] = "segment_last_seen"

@@ -48,6 +48,7 @@ class ContextualMemory:
         self._dist = np.zeros(0)
         self._mean_r: tuple[tuple[float, ...], float] = ((), 1.0)  # r values -> their mean
         self._missing_fired: set[int] = set()  # F3: identities reported missing this run
+        self._confirmed: set[int] = set()  # identities confirmed this run (``confirm: per_run``)
         self._approach: dict[int, bool] = {}  # F2: identity → perceived during current approach
         self._last_event: tuple[int, int] | None = None
         self._last_result: EncounterResult | None = None
@@ -61,6 +62,7 @@ class ContextualMemory:
         self.run = int(run)
         self.stm.clear()
         self._missing_fired.clear()
+        self._confirmed.clear()
         self._approach.clear()
         self._last_event = None
         self._last_result = None
@@ -128,14 +130,19 @@ class ContextualMemory:
     def _update(self, identity: int, d: float) -> float:
         r"""Apply eq. 12 (Rule A) or the running mean (Rule B) to r of the identity; return r.
 
-        Rule A: r ← r·e^{−λd} if d > d_thr, else min(1, r + η).
+        Rule A: r ← r·e^{−λd} if d > d_thr, else min(1, r + η); with ``confirm: per_run`` only
+        the first confirmation of the identity in the run adds η.
         Rule B: n ← n + 1; r ← r + (o − r)/n with o = [d ≤ d_thr].
         """
         p = self.p
         r = self.r.get(identity, 1.0)
         confirmed = d <= p.d_thr
         if p.reliability_rule == "exp_linear":
-            r = min(1.0, r + p.eta) if confirmed else r * math.exp(-p.lambda_ * d)
+            if not confirmed:
+                r = r * math.exp(-p.lambda_ * d)
+            elif p.confirm == "per_encounter" or identity not in self._confirmed:
+                r = min(1.0, r + p.eta)
+                self._confirmed.add(identity)
         else:
             n = self.n.get(identity, 1) + 1
             self.n[identity] = n
@@ -453,6 +460,7 @@ class ContextualMemory:
             "next_uid": self._next_uid,
             "r": dict(self.r), "n": dict(self.n), "t_ret": dict(self.t_ret),
             "missing_fired": sorted(self._missing_fired),
+            "confirmed": sorted(self._confirmed),
             "approach": dict(self._approach),
             "last_event": self._last_event,
             "last_result": None if self._last_result is None else vars(self._last_result).copy(),
@@ -476,6 +484,7 @@ class ContextualMemory:
         m.n = {int(k): int(v) for k, v in state["n"].items()}
         m.t_ret = {int(k): int(v) for k, v in state["t_ret"].items()}
         m._missing_fired = set(int(i) for i in state["missing_fired"])
+        m._confirmed = set(int(i) for i in state.get("confirmed", ()))
         m._approach = {int(k): bool(v) for k, v in state["approach"].items()}
         m._last_event = None if state["last_event"] is None else tuple(state["last_event"])
         lr = state["last_result"]
