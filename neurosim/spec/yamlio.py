@@ -5,6 +5,16 @@ Python data ourselves so that we can (a) reject duplicate keys, which ``yaml.saf
 silently accepts, and (b) remember where each value came from, for ``FILE:LINE:COL`` errors.
 Tags outside the YAML core schema (``!!python/...``) are rejected by the safe constructor and
 never execute anything.
+
+A system file is untrusted input. Aliases are counted as they are composed: together they may
+add at most :data:`ALIAS_NODE_LIMIT` nodes to the document (a dozen lines of nested aliases
+would otherwise expand to 10⁹ nodes, the "billion laughs"), an alias may not refer to a node
+that contains it, and no document nests deeper than :data:`DEPTH_LIMIT` levels. The limit is on
+the nodes aliases *add*, not on the document's own nodes, so a large file (inline weights) costs
+only what its bytes say, and it is absolute rather than a ratio, so a small file cannot buy a
+large expansion. Converting nodes costs about 5 µs each (with their positions), so the
+worst a file can cost through aliases is about half a second; a 100 × 100 weight matrix can
+still be shared nine times.
 """
 
 from __future__ import annotations
@@ -23,12 +33,80 @@ Positions = dict[tuple, tuple[Location, Location]]
 _TAB_INDENT = re.compile(r"^( *)\t", re.MULTILINE)
 
 
+#: Most nodes the aliases of one document may add to it, as they expand.
+ALIAS_NODE_LIMIT = 100_000
+#: Deepest nesting of collections in a document (system files nest about 8 levels).
+DEPTH_LIMIT = 100
+
+
+class _Refused(yaml.MarkedYAMLError):
+    """A document the loader will not expand (alias bomb, recursive alias, too deep)."""
+
+
+class _Recompose(Exception):
+    """The C composer's document crosses a limit: compose it again with :class:`_Loader`.
+
+    The C composer counts nothing; :func:`_check_graph` finds that a limit is crossed, and the
+    Python composer says where (the alias's own line, which the nodes no longer know).
+    """
+
+
 class _Loader(yaml.SafeLoader):
-    """The safe loader with YAML 1.2 core booleans and floats.
+    """The safe loader with YAML 1.2 core booleans and floats, and aliases counted.
 
     PyYAML follows YAML 1.1, where ``no``/``off`` are booleans and ``1e-3`` is a string;
     scientists write ``1e-3`` and name things ``off``, so we resolve like YAML 1.2.
+
+    Every composed node's expanded size and depth are known once it is complete, so an alias
+    costs its target's expanded size at once, without expanding it: a bomb is refused at the
+    alias that crosses :data:`ALIAS_NODE_LIMIT`, in time linear in the file.
     """
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._done: dict[int, tuple[int, int]] = {}  # id(node) -> (expanded size, depth)
+        self._open: list[list[int]] = []  # per node being composed: [size, depth] so far
+        self._added = 0  # nodes aliases have added so far
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        """Compose one node, counting its expanded size and depth (see the class notes)."""
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            target = self.anchors.get(event.anchor)
+            if target is not None:  # else PyYAML's own "undefined alias" error
+                self._alias(event, target)
+            return super().compose_node(parent, index)
+        if len(self._open) >= DEPTH_LIMIT:
+            raise _Refused(None, None, f"nesting deeper than {DEPTH_LIMIT} levels",
+                           event.start_mark)
+        self._open.append([1, 1])
+        node = super().compose_node(parent, index)
+        size, depth = self._open.pop()
+        self._done[id(node)] = (size, depth)
+        self._count(size, depth)
+        return node
+
+    def _alias(self, event: Any, target: Any) -> None:
+        name = event.anchor
+        if id(target) not in self._done:
+            raise _Refused(None, None, f"recursive alias '*{name}': it is inside the node "
+                           f"anchored as '&{name}' (line {target.start_mark.line + 1}), which "
+                           "would contain itself", event.start_mark)
+        size, depth = self._done[id(target)]
+        self._added += size
+        if self._added > ALIAS_NODE_LIMIT:
+            raise _Refused(None, None, f"alias '*{name}' expands the document past "
+                           f"{ALIAS_NODE_LIMIT:,} added nodes (an alias bomb?); aliases may add "
+                           f"at most {ALIAS_NODE_LIMIT:,} nodes", event.start_mark)
+        if len(self._open) + depth > DEPTH_LIMIT:
+            raise _Refused(None, None, f"alias '*{name}' nests the document deeper than "
+                           f"{DEPTH_LIMIT} levels", event.start_mark)
+        self._count(size, depth)
+
+    def _count(self, size: int, depth: int) -> None:
+        if self._open:  # the parent being composed
+            self._open[-1][0] += size
+            self._open[-1][1] = max(self._open[-1][1], depth + 1)
 
 
 #: The same loader on libyaml's C parser (same nodes, marks and data; several times faster).
@@ -133,6 +211,8 @@ def parse(text: str, path: str) -> tuple[Any, Positions]:
         if _FastLoader is _Loader:
             raise
         return _parse(_Loader, text, path)  # raises again, in the Python parser's words
+    except _Recompose:  # refused again by the Python composer, at the alias
+        return _parse(_Loader, text, path)
 
 
 def _parse(cls: type[Any], text: str, path: str) -> tuple[Any, Positions]:
@@ -142,7 +222,11 @@ def _parse(cls: type[Any], text: str, path: str) -> tuple[Any, Positions]:
         node = loader.get_single_node()
         if node is None:
             raise ConfigError("empty document, expected a YAML mapping", Location(path, 1, 1))
+        if not isinstance(loader, _Loader):  # which counts as it composes
+            _check_graph(node, 0, {}, set(), [0])
         data = _convert(loader, node, (), path, positions)
+    except _Refused as exc:
+        raise ConfigError(str(exc.problem), _loc(path, exc.problem_mark)) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = _loc(path, mark) if mark else Location(path)
@@ -161,6 +245,36 @@ def _parse(cls: type[Any], text: str, path: str) -> tuple[Any, Positions]:
 _PLAIN_TAGS = ("tag:yaml.org,2002:map", "tag:yaml.org,2002:seq")
 
 
+def _check_graph(node: yaml.Node, depth: int, done: dict[int, tuple[int, int]],
+                 open_: set[int], added: list[int]) -> tuple[int, int]:
+    """Return the expanded (size, depth) of a composed node; :class:`_Recompose` past a limit.
+
+    The limits of :class:`_Loader`, on the node graph: a node met again (through an alias)
+    adds its expanded size, memoised, so the walk is linear in the file; a node met again
+    while it is open is a cycle.
+    """
+    key = id(node)
+    if key in done:
+        size, deep = done[key]
+        added[0] += size
+        if added[0] > ALIAS_NODE_LIMIT or depth + deep > DEPTH_LIMIT:
+            raise _Recompose
+        return size, deep
+    if key in open_ or depth >= DEPTH_LIMIT:
+        raise _Recompose
+    size, deep = 1, 1
+    if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
+        open_.add(key)
+        children = ([n for kv in node.value for n in kv] if isinstance(node, yaml.MappingNode)
+                    else node.value)
+        for child in children:
+            s, d = _check_graph(child, depth + 1, done, open_, added)
+            size, deep = size + s, max(deep, d + 1)
+        open_.discard(key)
+    done[key] = (size, deep)
+    return size, deep
+
+
 def _convert(loader: Any, node: yaml.Node, at: tuple, path: str, pos: Positions) -> Any:
     if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)) and node.tag not in _PLAIN_TAGS:
         raise ConfigError(
@@ -171,7 +285,8 @@ def _convert(loader: Any, node: yaml.Node, at: tuple, path: str, pos: Positions)
         loader.flatten_mapping(node)  # resolves YAML merge keys (<<)
         out: dict[str, Any] = {}
         for key_node, value_node in node.value:
-            key = loader.construct_object(key_node, deep=True)
+            key = (loader.construct_object(key_node, deep=True)
+                   if isinstance(key_node, yaml.ScalarNode) else None)
             if not isinstance(key, (str, int, float, bool)) or key is None:
                 raise ConfigError("mapping keys must be plain scalars",
                                   _loc(path, key_node.start_mark))
