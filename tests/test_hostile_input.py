@@ -1,5 +1,6 @@
 """Untrusted system files: alias bombs, recursive aliases, deep nesting, sizes that cannot fit."""
 
+import re
 import time
 
 import pytest
@@ -64,3 +65,22 @@ def test_aliases_within_the_limits_still_work():
 def test_the_c_composer_hands_what_it_cannot_count_to_the_python_one(text):
     with pytest.raises(yamlio._Recompose):
         yamlio._parse(yamlio._FastLoader, text, "t.yaml")
+
+
+def test_an_include_bomb_is_refused_at_the_include(tmp_path, capsys):
+    # five files, each including the next five times: 5 + 25 + 125 reads cross the limit of 100
+    for name, nxt in zip("abcd", "bcde", strict=True):
+        (tmp_path / f"{name}.yaml").write_text(f"include: [{', '.join([nxt + '.yaml'] * 5)}]\n")
+    (tmp_path / "e.yaml").write_text("neurosim: 1\n")
+    code, _, err = _validate(tmp_path / "a.yaml", capsys)
+    assert code == 2 and re.match(rf"{tmp_path}/d\.yaml:1:\d+: error: include\.\d: more than "
+                                  r"100 included files", err), err
+
+
+def test_a_diamond_of_includes_is_fine(tmp_path, capsys):
+    (tmp_path / "common.yaml").write_text("neurosim: 1\nseed: 3\n")
+    (tmp_path / "layer.yaml").write_text(
+        "include: [common.yaml]\nprocesses:\n  p:\n    groups:\n      a: {shape: 2}\n")
+    (tmp_path / "main.yaml").write_text("include: [common.yaml, layer.yaml]\n")
+    code, out, err = _validate(tmp_path / "main.yaml", capsys)
+    assert code == 0, err

@@ -63,20 +63,31 @@ def _drop_positions(pos: Positions, at: KeyPath) -> None:
         del pos[p]
 
 
+#: Most files one system may include, all levels together: a file may include another
+#: several times (a diamond), so without a bound ten lines could ask for 10⁹ reads.
+INCLUDE_LIMIT = 100
+
+
 def read_system(
-    path: str | Path, seen: tuple[Path, ...] = (), where: Location | None = None
+    path: str | Path, seen: tuple[Path, ...] = (), where: Location | None = None,
+    reads: list[int] | None = None,
 ) -> tuple[dict[str, Any], Positions]:
-    """Read a system file and, recursively, its ``include:`` files (relative to the includer)."""
+    """Read a system file and, recursively, its ``include:`` files (relative to the includer).
+
+    ``reads`` counts the included files of the whole system (see :data:`INCLUDE_LIMIT`).
+    """
     path = Path(path)
     text = yamlio.read_text(path, where)
     data, pos = yamlio.parse(text, str(path))
-    return merge_includes(data, pos, str(path), path.parent, seen + (path.resolve(),))
+    return merge_includes(data, pos, str(path), path.parent, seen + (path.resolve(),), reads)
 
 
 def merge_includes(
-    data: Any, pos: Positions, name: str, base: Path, seen: tuple[Path, ...] = ()
+    data: Any, pos: Positions, name: str, base: Path, seen: tuple[Path, ...] = (),
+    reads: list[int] | None = None,
 ) -> tuple[dict[str, Any], Positions]:
     """Merge the ``include:`` files of parsed system data (paths relative to ``base``)."""
+    reads = [0] if reads is None else reads
     if not isinstance(data, dict):
         raise ConfigError(f"expected a mapping of system keys, got {type(data).__name__}",
                           Location(name, 1, 1))
@@ -94,7 +105,11 @@ def merge_includes(
         target = (base / inc).resolve()
         if target in seen:
             raise ConfigError(f"include cycle: {inc}", at, f"include.{i}")
-        sub, sub_pos = read_system(target, seen, at)
+        reads[0] += 1
+        if reads[0] > INCLUDE_LIMIT:
+            raise ConfigError(f"more than {INCLUDE_LIMIT} included files in one system",
+                              at, f"include.{i}")
+        sub, sub_pos = read_system(target, seen, at, reads)
         sub.pop("include", None)
         merged = _merge(merged, sub, (), merged_pos, sub_pos)
     own = {k: v for k, v in data.items() if k != "include"}
