@@ -120,7 +120,8 @@ _cls: Any
 for _cls in dict.fromkeys((_Loader, _FastLoader)):  # once each (the same without libyaml)
     _cls.yaml_implicit_resolvers = {
         first: [(tag, rx) for tag, rx in resolvers if tag not in (
-            "tag:yaml.org,2002:bool", "tag:yaml.org,2002:float")]
+            "tag:yaml.org,2002:bool", "tag:yaml.org,2002:float",
+            "tag:yaml.org,2002:timestamp")]  # YAML 1.2 has no dates: 2024-01-02 is text
         for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
     }
     _cls.add_implicit_resolver(
@@ -216,7 +217,13 @@ def parse(text: str, path: str) -> tuple[Any, Positions]:
 
 
 def _parse(cls: type[Any], text: str, path: str) -> tuple[Any, Positions]:
-    loader = cls(text)
+    try:
+        loader = cls(text)
+    except yaml.reader.ReaderError as exc:  # the Python reader checks every character at once
+        at = exc.position
+        raise ConfigError(
+            f"YAML syntax: unacceptable character #x{exc.character:04x}: {exc.reason}",
+            Location(path, text.count("\n", 0, at) + 1, at - text.rfind("\n", 0, at))) from None
     positions: Positions = {}
     try:
         node = loader.get_single_node()
@@ -308,7 +315,13 @@ def _convert(loader: Any, node: yaml.Node, at: tuple, path: str, pos: Positions)
             pos[at + (i,)] = (where, where)
             items.append(_convert(loader, item, at + (i,), path, pos))
         return items
-    return loader.construct_object(node, deep=True)
+    value = loader.construct_object(node, deep=True)
+    if not isinstance(value, (str, int, float, bool, type(None))):  # !!binary, !!timestamp
+        raise ConfigError(
+            f"tag '{node.tag}' is not allowed; only plain YAML data is allowed (text, numbers, "
+            "booleans, null, lists and mappings)", _loc(path, node.start_mark),
+            ".".join(map(str, at)) or None)
+    return value
 
 
 def parse_scalar(text: str, where: Location) -> Any:
