@@ -267,12 +267,17 @@ def _expand_shorthands(data: dict[str, Any]) -> dict[str, Any]:
         elif isinstance(v, dict) and "type" not in v:
             v["type"] = DEFAULT_TYPES[key]
 
-    for proc in (data.get("processes") or {}).values():
+    def entries(holder: dict[str, Any], key: str, kind: type) -> list[Any]:
+        # a holder of the wrong type is left as it is, for the schema to refuse at its line
+        v = holder.get(key)
+        return list(v.values() if isinstance(v, dict) else v) if isinstance(v, kind) else []
+
+    for proc in entries(data, "processes", dict):
         if isinstance(proc, dict):
-            for g in (proc.get("groups") or {}).values():
+            for g in entries(proc, "groups", dict):
                 if isinstance(g, dict):
                     fill(g, "neuron")
-    for c in data.get("connections") or []:
+    for c in entries(data, "connections", list):
         if isinstance(c, dict):
             for f in _COMPONENT_FIELDS:
                 fill(c, f)
