@@ -22,6 +22,15 @@ def finite_or_none(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
 
+def passes(value: float, test: Callable[[float], bool]) -> bool:
+    """Whether one seed meets a criterion: its value is finite and passes ``test``.
+
+    A NaN (a seed that could not be evaluated) fails; :func:`criterion` counts seeds with it,
+    and the failing-seed causes ask it of one seed.
+    """
+    return math.isfinite(value) and bool(test(value))
+
+
 def criterion(values: Sequence[float], test: Callable[[float], bool], what: str,
               share: float = SEED_SHARE, median_test: bool = True) -> dict[str, Any]:
     """Evaluate a per-seed criterion with the §4 rule.
@@ -46,7 +55,7 @@ def criterion(values: Sequence[float], test: Callable[[float], bool], what: str,
         holds), ``n_seeds``, ``holds``.
     """
     v = np.asarray(values, dtype=float)
-    ok = np.array([math.isfinite(x) and bool(test(x)) for x in v], dtype=bool)
+    ok = np.array([passes(float(x), test) for x in v], dtype=bool)
     finite = v[np.isfinite(v)]
     med = float(np.median(finite)) if finite.size else math.nan
     q1, q3 = (np.percentile(finite, [25, 75]) if finite.size else (math.nan, math.nan))

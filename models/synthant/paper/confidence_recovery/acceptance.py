@@ -8,20 +8,41 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..stats import criterion, report
+from ..stats import criterion, passes, report
 from .protocol import CASES, READINGS, THETAS, condition_key
+
+#: b1's per-seed test of T_ε (in one θ condition the seed searched in)
+_B1_TEST = math.isfinite
+
+
+def seed_t_eps(s: dict[str, Any], key: str) -> float:
+    """T_ε of one seed in one condition: s, ``inf`` never, NaN without a search."""
+    c = s["conditions"].get(key)
+    if c is None or not c["searched"]:
+        return math.nan
+    return math.inf if c["t_eps"] is None else float(c["t_eps"])
 
 
 def t_eps_values(per_seed: list[dict[str, Any]], key: str) -> np.ndarray:
     """T_ε per seed for one condition: s, ``inf`` never, NaN without a search."""
-    out = []
-    for s in per_seed:
-        c = s["conditions"].get(key)
-        if c is None or not c["searched"]:
-            out.append(math.nan)
-        else:
-            out.append(math.inf if c["t_eps"] is None else float(c["t_eps"]))
-    return np.array(out, dtype=float)
+    return np.array([seed_t_eps(s, key) for s in per_seed], dtype=float)
+
+
+def seed_passes(s: dict[str, Any]) -> dict[str, bool | None]:
+    """Whether one seed passes b1's per-seed part in each case × reading of θ.
+
+    The part of b1 a seed passes or fails is T_ε finite in every θ it searched; the rise of
+    the median con(t) is over seeds. ``None``: the seed searched in no θ of that case and
+    reading (b1's share leaves it out).
+    """
+    out: dict[str, bool | None] = {}
+    for case in CASES:
+        for reading in READINGS:
+            t = [seed_t_eps(s, condition_key(case, reading, th)) for th in THETAS]
+            searched = [x for x in t if not math.isnan(x)]
+            out[f"b1[{case}/{reading}]"] = (all(passes(x, _B1_TEST) for x in searched)
+                                            if searched else None)
+    return out
 
 
 def curves(per_seed: list[dict[str, Any]], key: str) -> np.ndarray:
@@ -66,8 +87,7 @@ def _b1(per_seed: list[dict[str, Any]], case: str, reading: str) -> dict[str, An
         key = condition_key(case, reading, th)
         t = t_eps_values(per_seed, key)
         searched = t[~np.isnan(t)]
-        share = criterion(searched, lambda x: math.isfinite(x), "T_eps finite", share=0.9,
-                          median_test=False)
+        share = criterion(searched, _B1_TEST, "T_eps finite", share=0.9, median_test=False)
         c = curves(per_seed, key)
         med = np.median(c, axis=0) if c.size else np.array([math.nan])
         rises = bool(c.size and med[-1] - med[0] > 1e-6)  # float32 trace vs float64 end
