@@ -14,13 +14,17 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from .seeding import stream
 from .types import base
 from .types.base import Params
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .export.hints import ExportHints
+    from .trace import Trace
 
 #: An event as a module emits it: (tick, episode, kind, payload).
 Event = tuple[int, int, str, dict[str, Any]]
@@ -159,6 +163,26 @@ class Module:
     def dataset_attrs(self) -> dict[str, dict[str, Any]]:
         """Attributes of single recorded datasets, by key (e.g. ``{"landmarks": {...}}``)."""
         return {}
+
+    @classmethod
+    def export_hints(cls, trace: Trace, name: str) -> ExportHints:
+        """Say what this module's recorded datasets mean, for ``neurosim export`` and friends.
+
+        Called on the class with a finished trace, never on a running module. The default says
+        nothing (every dataset is exported generically, unit ``"a.u."``); a module overrides it
+        to name its positions and headings, fixed sites, per-episode trial columns, units and
+        descriptions (see :mod:`neurosim.export.hints`).
+
+        Parameters
+        ----------
+        trace : Trace
+            The trace being exported.
+        name : str
+            The process name the module ran in (its datasets are ``/modules/<name>/...``).
+        """
+        from .export.hints import ExportHints
+
+        return ExportHints()
 
     def get_state(self) -> Any:
         """Complete picklable state for a checkpoint (by default the instance dict)."""

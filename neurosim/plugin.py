@@ -34,6 +34,12 @@ Plot kind
     declares appear in ``neurosim plot --help`` while the plugin is installed. Make figures with
     :func:`new_figure`; :func:`select_episodes` and :func:`episode_rows` read ``--episodes``.
 
+Export hints
+    A module class may override :meth:`Module.export_hints` to say what its recorded datasets
+    mean (positions, headings, named points, per-episode trial columns, units): it returns an
+    :class:`ExportHints` of :class:`PositionHint`, :class:`HeadingHint`, :class:`PointsHint`
+    and :class:`TrialColumn`, read from the :class:`Trace` alone.
+
 Errors: raise :class:`ConfigError` for bad user input (parameters, options) and
 :class:`SimulationError` for a failure during a run; both become one clear CLI message.
 
@@ -56,6 +62,7 @@ from pydantic import (
 
 from .compiled import HAVE_NUMBA, jit
 from .errors import ConfigError, Location, SimulationError
+from .export.hints import ExportHints, HeadingHint, PointsHint, PositionHint, TrialColumn
 from .modules import Event, Module, ModuleContext, Port
 from .plot import (
     PLOTS,
@@ -89,7 +96,9 @@ __all__ = [
     "SYNAPSES",
     "ConfigError",
     "Event",
+    "ExportHints",
     "Field",
+    "HeadingHint",
     "Location",
     "Module",
     "ModuleContext",
@@ -98,7 +107,9 @@ __all__ = [
     "NonNegativeInt",
     "Params",
     "PlotOption",
+    "PointsHint",
     "Port",
+    "PositionHint",
     "PositiveFloat",
     "PositiveInt",
     "Real",
@@ -107,6 +118,7 @@ __all__ = [
     "Step",
     "SynapseType",
     "Trace",
+    "TrialColumn",
     "check_vectors",
     "episode_rows",
     "field_validator",

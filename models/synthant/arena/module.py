@@ -15,9 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from neurosim.plugin import MODULES, Module, ModuleContext, Port
+from neurosim.plugin import MODULES, ExportHints, Module, ModuleContext, Port, Trace
 
 from .. import sensors as S
+from ..export import arena_hints
 from ..layouts import LandmarkState, apply_manipulations, build_layout
 from ..replay import load_track
 from ..world import World
@@ -201,6 +202,11 @@ class Arena(Module):
     def dataset_attrs(self) -> dict[str, dict[str, Any]]:
         """Name the rows of the per-episode ``landmarks`` dataset (normative attr)."""
         return {"landmarks": {"landmark_ids": list(self.layout.names)}}
+
+    @classmethod
+    def export_hints(cls, trace: Trace, name: str) -> ExportHints:
+        """Name pose, heading, nest, feeder, landmarks, resolution time (:mod:`synthant.export`)."""
+        return arena_hints(trace, name)
 
     def step(self, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
         """Drive one tick (or follow the replay track), sense, and check for the feeder.

@@ -8,9 +8,10 @@ from typing import Any, Literal
 
 import numpy as np
 
-from neurosim.plugin import MODULES, ConfigError, Module, ModuleContext, Port
+from neurosim.plugin import MODULES, ConfigError, ExportHints, Module, ModuleContext, Port, Trace
 
 from ..arena import Arena, ArenaFacts
+from ..export import contextual_hints
 from ..levy import LevySearch
 from ..memory import AnswerGrid, ContextualMemory, EncounterResult, MemoryParams, mixture_density
 from ..popcode import decode_angle, decode_vector, directions
@@ -208,6 +209,11 @@ class Contextual(Module):
         """Name the columns of the per-episode ``reliability`` dataset (normative attr)."""
         ids = {"landmark_ids": list(self.column_ids)}
         return {"reliability": ids, "goal_vectors": ids, "t_ret": ids}
+
+    @classmethod
+    def export_hints(cls, trace: Trace, name: str) -> ExportHints:
+        """Count searches, encounters, violations per run; give units (:mod:`synthant.export`)."""
+        return contextual_hints(trace, name)
 
     def step(self, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
         """Handle one tick: encounters, missing check, search, feeder contact; write outputs.

@@ -24,7 +24,9 @@ from typing import Any
 import numpy as np
 from pydantic import NonNegativeFloat, NonNegativeInt, PositiveFloat
 
-from neurosim.plugin import MODULES, Module, ModuleContext, Params, Port
+from neurosim.plugin import MODULES, ExportHints, Module, ModuleContext, Params, Port, Trace
+
+from ..export import route_noise_hints
 
 _BLOCK = 256  # draws per Generator call (a call costs as much as a draw)
 
@@ -116,6 +118,11 @@ class RouteNoise(Module):
     def recordables(self) -> dict[str, np.ndarray]:
         """``heading_noise``: n (rad)."""
         return {"heading_noise": self.noise}
+
+    @classmethod
+    def export_hints(cls, trace: Trace, name: str) -> ExportHints:
+        """Give the heading noise's unit (:mod:`synthant.export`)."""
+        return route_noise_hints(trace, name)
 
     def get_state(self) -> dict[str, Any]:
         """Snapshot: the stream, the drawn block and n."""

@@ -1,0 +1,108 @@
+"""Streaming a trace's datasets into an export, block by block, in bounded memory.
+
+:class:`DatasetRows` hands hdmf (pynwb's storage layer) the complete rows of one trace dataset
+a buffer at a time, so a series of any length is copied through a few megabytes of memory.
+:func:`clock` tells whether the recorded ticks are evenly spaced (then a series carries only a
+start time and a rate) without reading all of ``/ticks`` at once.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import h5py
+import numpy as np
+from hdmf.data_utils import GenericDataChunkIterator
+
+__all__ = ["DatasetRows", "clock", "BLOCK_ROWS"]
+
+#: rows read at once where a whole dataset is scanned (ticks, events)
+BLOCK_ROWS = 1 << 16
+
+
+class DatasetRows(GenericDataChunkIterator):  # type: ignore[misc]  # hdmf ships no types
+    """The first ``n_rows`` rows of an h5py dataset (optionally some columns), read as needed.
+
+    Parameters
+    ----------
+    source : h5py.Dataset
+        A dataset with time first, ``(T, ...)``.
+    n_rows : int
+        Complete rows (a trace's ``len(/ticks)``; the dataset may hold more after a kill).
+    columns : int, tuple of int or None
+        ``None``: every column; a tuple: those columns of a 2-D dataset, in order; an int: that
+        one column, as a 1-D series.
+    buffer_mb, chunk_mb : float
+        Size of one read from the trace and of one chunk of the written dataset.
+    """
+
+    def __init__(self, source: h5py.Dataset, n_rows: int,
+                 columns: int | tuple[int, ...] | None = None, *, buffer_mb: float = 16.0,
+                 chunk_mb: float = 1.0) -> None:
+        self._source = source
+        self._n = int(n_rows)
+        self._columns = columns
+        if isinstance(columns, int):
+            self._shape: tuple[int, ...] = (self._n,)
+        elif columns is None:
+            self._shape = (self._n, *source.shape[1:])
+        else:
+            self._shape = (self._n, len(columns))
+        row_bytes = max(1, source.dtype.itemsize * math.prod(self._shape[1:]))
+        # whole rows per chunk and per buffer (a chunk divides its buffer, as hdmf requires)
+        chunk_rows = max(1, min(self._n, int(chunk_mb * 2**20) // row_bytes))
+        buffer_rows = chunk_rows * max(1, int(buffer_mb / chunk_mb))
+        buffer_rows = min(buffer_rows, math.ceil(self._n / chunk_rows) * chunk_rows)
+        super().__init__(chunk_shape=(chunk_rows, *self._shape[1:]),
+                         buffer_shape=(buffer_rows, *self._shape[1:]))
+
+    def _get_data(self, selection: tuple[slice, ...]) -> np.ndarray:
+        rows = selection[0]
+        if self._columns is None:
+            return np.asarray(self._source[selection])
+        block = self._source[rows]
+        if isinstance(self._columns, int):
+            return np.asarray(block[:, self._columns])
+        return np.asarray(block[:, list(self._columns)][(slice(None), *selection[1:])])
+
+    def _get_maxshape(self) -> tuple[int, ...]:
+        return self._shape
+
+    def _get_dtype(self) -> np.dtype:
+        return np.dtype(self._source.dtype)
+
+
+def clock(ticks: h5py.Dataset, n_rows: int, dt: float) -> dict[str, Any] | None:
+    """Return ``{"starting_time", "rate"}`` if the first ``n_rows`` ticks are evenly spaced.
+
+    Parameters
+    ----------
+    ticks : h5py.Dataset
+        The trace's ``/ticks``.
+    n_rows : int
+        Complete rows.
+    dt : float
+        Seconds per tick.
+
+    Returns
+    -------
+    dict or None
+        The start time (s) and rate (Hz) of the rows; ``None`` when the spacing varies (a run
+        continued from a checkpoint with another ``record.every``), and the rows then need
+        their own timestamps.
+    """
+    if n_rows == 0:
+        return {"starting_time": 0.0, "rate": 1.0 / dt}
+    first = int(ticks[0])
+    step: int | None = None
+    previous = first
+    for lo in range(0, n_rows, BLOCK_ROWS):
+        block = np.asarray(ticks[lo:min(n_rows, lo + BLOCK_ROWS)], dtype=np.int64)
+        gaps = np.diff(np.concatenate(([previous], block)))[1 if lo == 0 else 0:]
+        if gaps.size:
+            step = int(gaps[0]) if step is None else step
+            if np.any(gaps != step):
+                return None
+        previous = int(block[-1])
+    return {"starting_time": first * dt, "rate": 1.0 / (dt * (step or 1))}
