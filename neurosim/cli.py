@@ -16,6 +16,7 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from . import export
 from .errors import ConfigError, NeurosimError, SimulationError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -31,6 +32,7 @@ EPILOG = """examples:
   neurosim inspect traces/ant.h5
   neurosim plot traces/ant.h5 --kind trajectory
   neurosim import-iqr Lego.iqr -o lego.yaml
+  neurosim export traces/ant.h5 --format nwb -o ant.nwb
 
 exit codes: 0 success, 2 bad input (config, usage, unreadable file), 1 failure during a run.
 """
@@ -87,6 +89,7 @@ def parser() -> argparse.ArgumentParser:
     plot.add_parser(sub)
     sweep.add_parser(sub)
     iqr.add_parser(sub)
+    export.add_parser(sub)
     return ap
 
 
@@ -270,4 +273,5 @@ def cmd_import_iqr(args: argparse.Namespace) -> int:
 
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "run": cmd_run, "validate": cmd_validate, "schedule": cmd_schedule, "inspect": cmd_inspect,
-    "plot": cmd_plot, "sweep": cmd_sweep, "import-iqr": cmd_import_iqr}
+    "plot": cmd_plot, "sweep": cmd_sweep, "import-iqr": cmd_import_iqr,
+    "export": export.cmd_export}
