@@ -95,6 +95,13 @@ export class Controls {
     running.className = `badge ${st.running ? "on" : ""}`;
     $("btn-run").classList.toggle("active", !!st.running);
     $("btn-pause").classList.toggle("active", !st.running);
+    // a finished run takes no more ticks until reset
+    for (const id of ["btn-run", "btn-step", "btn-step-n"]) $(id).disabled = !!st.finished;
+    const speed = $("speed");
+    if (st.speed && document.activeElement !== speed) {
+      const tps = st.speed.ticks_per_s;
+      speed.value = $("speed-unit").value === "realtime" ? +(tps * this.system.dt).toPrecision(3) : tps;
+    }
     const outcomes = st.outcomes || [];
     if (outcomes.length !== this.outcomesShown) {
       this.outcomesShown = outcomes.length;

@@ -48,12 +48,12 @@ export class GroupCard {
       type: "text", placeholder: "group mean, or cells: 0 3 5", size: 18, "aria-label": "cells",
     }, cl);
     const wl = el("label", { text: "window " }, row);
-    this.windowIn = el("input", { type: "number", min: 1, step: "any", value: 10, "aria-label": "window" }, wl);
+    this.windowIn = el("input", { type: "number", min: 1, step: "any", value: 30, "aria-label": "window" }, wl);
     wl.append(" s");
 
     this.timeCanvas = el("canvas", { class: "time" }, card);
     this.spaceCanvas = el("canvas", { class: "space" }, card);
-    const hover = el("div", { class: "hint", text: "paint cells here to choose them" }, card);
+    const hover = el("div", { class: "hint readout", text: "paint cells here to choose them" }, card);
     const [nx, ny] = group.shape;
     const cw = Math.min(28, Math.max(2, (card.clientWidth - 90) / nx));
     this.spaceCanvas.style.height = `${Math.round(Math.min(320, Math.max(72, ny * Math.min(28, Math.max(cw, 10)) + 12)))}px`;
@@ -62,7 +62,7 @@ export class GroupCard {
     const rebuild = (initial = false) => {
       const field = `groups/${group.name}/${this.stateSel.value}`;
       const cells = parseCells(this.cellsIn.value, group.size ?? nx * ny);
-      this.time = new TimePlot(this.timeCanvas, field, cells, Number(this.windowIn.value) || 10);
+      this.time = new TimePlot(this.timeCanvas, field, cells, Number(this.windowIn.value) || 30);
       const painted = this.space ? this.space.painted : new Set();
       this.space = new SpacePlot(this.spaceCanvas, field, group.shape,
         (p) => this.painted(p), (text) => { hover.textContent = text || "paint cells here to choose them"; });
@@ -78,7 +78,7 @@ export class GroupCard {
     };
     this.stateSel.onchange = fresh;
     this.cellsIn.onchange = fresh;
-    this.windowIn.onchange = () => { this.time.window = Number(this.windowIn.value) || 10; };
+    this.windowIn.onchange = () => { this.time.window = Number(this.windowIn.value) || 30; };
     rebuild(true); // the caller subscribes once the card is listed
   }
 

@@ -7,58 +7,90 @@ import { showMessage } from "./controls.js";
 
 const $ = (id) => document.getElementById(id);
 
+const SHORT = { neuron: ".neuron.", synapse: ".synapse.", module: ".module.params." };
+
+/** The name of a parameter within its owner: `threshold` of `processes.P.groups.G.neuron.threshold`. */
+function shortName(p) {
+  const at = p.path.indexOf(SHORT[p.kind] ?? "\0");
+  return at < 0 ? p.path : p.path.slice(at + SHORT[p.kind].length);
+}
+
+function parameterRow(conn, p) {
+  const row = document.createElement("div");
+  row.className = "param";
+  row.dataset.path = p.path.toLowerCase();
+  const label = document.createElement("label");
+  label.textContent = shortName(p) + (p.live ? "" : " (at reset)");
+  label.title = `${p.path}: ${p.kind} parameter of ${p.owner}`
+    + (p.live ? ", takes effect on the next tick" : ", applied at the next reset");
+  const input = document.createElement("input");
+  input.type = "number";
+  input.step = "any";
+  input.value = p.value;
+  input.dataset.path = p.path;
+  input.id = `param-${p.path}`;
+  label.htmlFor = input.id;
+  let current = p.value;
+  input.onchange = async () => {
+    const value = Number(input.value);
+    if (input.value.trim() === "" || !Number.isFinite(value)) {
+      input.value = current;
+      return;
+    }
+    input.classList.remove("changed", "refused");
+    const reply = await conn.send({ cmd: "set", path: p.path, value }).catch((err) => {
+      showMessage(`set: ${err.message}`);
+      return null;
+    });
+    if (reply?.ok) {
+      current = value;
+      input.classList.add("changed");
+      $("param-error").hidden = true;
+    } else if (reply) {
+      input.classList.add("refused");
+      $("param-error").textContent = `${p.path} = ${value} refused:\n${reply.error}`;
+      $("param-error").hidden = false;
+      input.value = current;
+    }
+  };
+  row.append(label, input);
+  return row;
+}
+
+/** One folding section per owner (group, connection or module), in the order listed. */
 export function buildParams(conn, system) {
-  const list = $("params");
-  const rows = [];
+  const owners = new Map();
   for (const p of system.parameters || []) {
-    const row = document.createElement("div");
-    row.className = "param";
-    const label = document.createElement("label");
-    label.textContent = p.path;
-    label.title = `${p.kind} parameter of ${p.owner}`
-      + (p.live ? ": takes effect on the next tick" : ": applied at the next reset");
-    const input = document.createElement("input");
-    input.type = "number";
-    input.step = "any";
-    input.value = p.value;
-    input.dataset.path = p.path;
-    input.id = `param-${p.path}`;
-    label.htmlFor = input.id;
-    if (!p.live) label.textContent += " (at reset)";
-    let current = p.value;
-    input.onchange = async () => {
-      const value = Number(input.value);
-      if (input.value.trim() === "" || !Number.isFinite(value)) {
-        input.value = current;
-        return;
-      }
-      input.classList.remove("changed", "refused");
-      const reply = await conn.send({ cmd: "set", path: p.path, value }).catch((err) => {
-        showMessage(`set: ${err.message}`);
-        return null;
-      });
-      if (reply?.ok) {
-        current = value;
-        input.classList.add("changed");
-        $("param-error").hidden = true;
-      } else if (reply) {
-        input.classList.add("refused");
-        $("param-error").textContent = `${p.path} = ${value} refused:\n${reply.error}`;
-        $("param-error").hidden = false;
-        input.value = current;
-      }
-    };
-    row.append(label, input);
-    rows.push(row);
+    if (!owners.has(p.owner)) owners.set(p.owner, { kind: p.kind, rows: [] });
+    owners.get(p.owner).rows.push(parameterRow(conn, p));
   }
-  list.replaceChildren(...rows);
-  if (!rows.length) list.textContent = "no numeric parameters";
+  const sections = [];
+  for (const [owner, { kind, rows }] of owners) {
+    const details = document.createElement("details");
+    details.dataset.owner = owner;
+    const summary = document.createElement("summary");
+    summary.textContent = `${owner} `;
+    const hint = document.createElement("span");
+    hint.className = "hint";
+    hint.textContent = `${kind}, ${rows.length}`;
+    summary.append(hint);
+    details.append(summary, ...rows);
+    sections.push({ details, rows });
+  }
+  const list = $("params");
+  list.replaceChildren(...sections.map((x) => x.details));
+  if (!sections.length) list.textContent = "no numeric parameters";
 
   $("param-filter").oninput = () => {
     const words = $("param-filter").value.toLowerCase().split(/\s+/).filter(Boolean);
-    for (const row of rows) {
-      const path = row.firstChild.textContent.toLowerCase();
-      row.hidden = !words.every((w) => path.includes(w));
+    for (const { details, rows } of sections) {
+      let shown = 0;
+      for (const row of rows) {
+        row.hidden = !words.every((w) => row.dataset.path.includes(w));
+        shown += row.hidden ? 0 : 1;
+      }
+      details.hidden = shown === 0;
+      details.open = words.length > 0 && shown > 0;
     }
   };
 

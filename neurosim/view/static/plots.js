@@ -83,7 +83,7 @@ export class TimePlot {
     ctx.clearRect(0, 0, w, h);
     const L = 44;
     const B = 18;
-    const pw = w - L - 6;
+    const pw = w - L - 22; // room for the last time label
     const ph = h - B - 6;
     const first = (this.head + MAX_POINTS - this.count) % MAX_POINTS;
     const idx = (j) => (first + j) % MAX_POINTS;
@@ -156,6 +156,7 @@ export class SpacePlot {
     this.onPaint = onPaint;
     this.onHover = onHover;
     this.range = "auto";
+    this.hover = null;
     this.listen();
   }
 
@@ -191,11 +192,18 @@ export class SpacePlot {
     });
     this.canvas.addEventListener("pointermove", (ev) => {
       if (ev.buttons) paint(ev);
-      const c = this.cellAt(ev);
-      this.onHover(c === null ? "" : `cell ${c} (x ${c % this.nx}, y ${Math.floor(c / this.nx)})`
-        + (this.data ? `: ${this.data[c].toPrecision(4)}` : ""));
+      this.hover = this.cellAt(ev);
+      this.readout();
     });
+    this.canvas.addEventListener("pointerleave", () => { this.hover = null; this.readout(); });
     this.canvas.addEventListener("pointerup", () => { adding = null; this.onPaint(this.painted); });
+  }
+
+  /** Name the cell under the pointer and its value (kept current as frames arrive). */
+  readout() {
+    const c = this.hover;
+    this.onHover(c == null ? "" : `cell ${c} (x ${c % this.nx}, y ${Math.floor(c / this.nx)})`
+      + (this.data ? `: ${this.data[c].toPrecision(4)}` : ""));
   }
 
   clearPaint() {
@@ -252,5 +260,6 @@ export class SpacePlot {
     ctx.textAlign = "left";
     ctx.fillText(fmt(hi), bx + 16, 14);
     ctx.fillText(fmt(lo), bx + 16, 6 + bh);
+    if (this.hover != null) this.readout();
   }
 }
