@@ -16,7 +16,7 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from . import export
+from . import export, view
 from .errors import ConfigError, NeurosimError, SimulationError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -33,6 +33,7 @@ EPILOG = """examples:
   neurosim plot traces/ant.h5 --kind trajectory
   neurosim import-iqr Lego.iqr -o lego.yaml
   neurosim export traces/ant.h5 --format nwb -o ant.nwb
+  neurosim view systems/synthant.yaml
 
 exit codes: 0 success, 2 bad input (config, usage, unreadable file), 1 failure during a run.
 """
@@ -90,6 +91,7 @@ def parser() -> argparse.ArgumentParser:
     sweep.add_parser(sub)
     iqr.add_parser(sub)
     export.add_parser(sub)
+    view.add_parser(sub)
     return ap
 
 
@@ -274,4 +276,4 @@ def cmd_import_iqr(args: argparse.Namespace) -> int:
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "run": cmd_run, "validate": cmd_validate, "schedule": cmd_schedule, "inspect": cmd_inspect,
     "plot": cmd_plot, "sweep": cmd_sweep, "import-iqr": cmd_import_iqr,
-    "export": export.cmd_export}
+    "export": export.cmd_export, "view": view.cmd_view}
