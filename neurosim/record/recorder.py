@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -183,6 +183,10 @@ class Recorder:
 
         SWMR readers do not see attributes created in SWMR mode (and a kill loses them), so the
         file is closed and reopened in normal mode to add ``attrs``. A second call does nothing.
+        After a failed write the writer's error is raised; ``attrs`` are still added when the
+        failure left the file closable (a full disk seen before the flush), not when HDF5
+        failed inside a write (the file is then abandoned as it is, see
+        :mod:`neurosim.record.tracefile`).
 
         Parameters
         ----------
@@ -202,15 +206,22 @@ class Recorder:
         except BaseException as e:  # still stop the thread and close the file
             error = e
         writer.stop()
-        self._file.close()
-        self._block = None
-        self._pairs = []
-        if error is None and writer.error is not None:
-            error = self._writer_error()
+        try:
+            self._file.close()
+            self._block = None
+            self._pairs = []
+            if error is None and writer.error is not None:
+                error = self._writer_error()
+            if attrs and not self._file.failed:
+                try:
+                    self._file.add_root_attrs(attrs)
+                except OSError:
+                    if error is None:
+                        raise  # else the writer's error is the one to report
+        finally:
+            self._file.release()
         if error is not None:
             raise error
-        if attrs:
-            self._file.add_root_attrs(attrs)
 
     @property
     def closed(self) -> bool:
@@ -245,6 +256,21 @@ class Recorder:
     def sources(self) -> list[np.ndarray]:
         """The arrays each row copies, in the order of the series."""
         return list(self._sources)
+
+    def rebind(self, sources: Sequence[np.ndarray]) -> None:
+        """Copy each row from ``sources`` from now on: the same series, other arrays.
+
+        For a system rebuilt while it is recorded (the live view's parameter changes): the
+        new build's arrays of every series, in the order of :attr:`sources`, each of the
+        shape and size of the one it replaces.
+        """
+        sources = list(sources)
+        if len(sources) != len(self._sources) or any(
+                np.shape(a) != np.shape(b) for a, b in zip(sources, self._sources, strict=True)):
+            raise ValueError("rebind needs one array of the same shape for every series")
+        self._sources = sources
+        if self._block is not None:
+            self._pairs = list(zip(self._sources, self._block.data, strict=True))
 
     @property
     def free_rows(self) -> int:
@@ -371,8 +397,12 @@ class Recorder:
         self._n = 0
 
     def _writer_error(self) -> SimulationError:
-        cause = self._writer.error if self._writer is not None else None
-        err = SimulationError(f"writing trace {self.path} failed: {cause}")
+        writer = self._writer
+        cause = writer.error if writer is not None else None
+        tick = writer.error_tick if writer is not None else None
+        # "at tick" also keeps the simulator from appending the (later) tick it noticed it at
+        at = f" at tick {tick} (the trace holds the rows before it)" if tick is not None else ""
+        err = SimulationError(f"writing trace {self.path} failed{at}: {cause}")
         err.__cause__ = cause
         return err
 
