@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 from collections import Counter
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import h5py
 import numpy as np
@@ -62,6 +62,11 @@ def _py(value: Any) -> Any:
 
 def _text(value: bytes | str) -> str:
     return value.decode("utf-8", errors="replace") if isinstance(value, bytes) else str(value)
+
+
+if TYPE_CHECKING:  # pragma: no cover  (the xarray extra)
+    import pandas as pd
+    import xarray as xr
 
 
 class Trace:
@@ -378,6 +383,29 @@ class Trace:
         for key in sorted(attrs):
             lines.append(f"  {key}: {_short(attrs[key])}")
         return "\n".join(lines)
+
+    # -- analysis (the xarray extra: neurosim.export.frames) -----------------------------------
+
+    def to_xarray(self, ticks: slice | None = None) -> xr.Dataset:
+        """Return groups and module datasets as labelled arrays (see :mod:`neurosim.export.frames`).
+
+        ``tr.to_xarray()["motor"].sel(time=slice(10, 20))``; ``.groupby("episode")``.
+        """
+        from .export.frames import to_xarray
+
+        return to_xarray(self, ticks)
+
+    def events_frame(self, kind: str | None = None) -> pd.DataFrame:
+        """Return the events as a data frame (:func:`neurosim.export.frames.events_frame`)."""
+        from .export.frames import events_frame
+
+        return events_frame(self, kind)
+
+    def episodes_frame(self) -> pd.DataFrame:
+        """Return the episodes as a data frame (:func:`neurosim.export.frames.episodes_frame`)."""
+        from .export.frames import episodes_frame
+
+        return episodes_frame(self)
 
 
 def _shape(shape: Shape) -> str:
