@@ -8,12 +8,15 @@ modules bound to groups of :mod:`.modules`, and the tick's operations of
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..spec.schema import SystemSpec
+from ..errors import NeurosimError
+from ..spec.schema import KeyPath, SystemSpec
 from .connections import (
     KIND_INDEX,
     Connection,
@@ -23,6 +26,7 @@ from .connections import (
     export_connectivity,
     propagation,
 )
+from .estimate import check_fits, estimate
 from .layout import (
     INPUT_STATES,
     Batch,
@@ -113,7 +117,10 @@ def build(spec: SystemSpec, seed: int | None = None, fuse: bool = True,
     ------
     BuildError
         With the YAML location of the part that cannot be built, or of two operations that
-        would both assign one state in one phase of a tick.
+        would both assign one state in one phase of a tick; also before anything is
+        allocated when the estimate of :mod:`.estimate` exceeds the memory available.
+    NeurosimError
+        When memory runs out all the same, naming the part being built.
     """
     from ..compiled import resolve_backend
     from ..compiled.backend import compile_schedule  # it imports the operations, as below
@@ -122,16 +129,20 @@ def build(spec: SystemSpec, seed: int | None = None, fuse: bool = True,
     seed = spec.seed if seed is None else seed
     if threads is not None:
         spec = spec.model_copy(update={"threads": threads})
+    check_fits(spec, estimate(spec))
     groups = build_groups(spec, seed)
     batches = batch_groups(spec, groups, fuse)
-    pool, layout, n_cells = allocate_pool(batches)
+    with _out_of_memory(spec, f"the states of {sum(g.size for g in groups.values()):,} cells"):
+        pool, layout, n_cells = allocate_pool(batches)
     connections = {}
     for c in sorted(spec.connections, key=lambda c: c.name):
-        connections[c.name] = build_connection(spec, c, groups, seed)
+        with _out_of_memory(spec, f"connection '{c.name}'", c._path):
+            connections[c.name] = build_connection(spec, c, groups, seed)
     depth = max([int(c.delay.max()) + 1 for c in connections.values() if c.n] + [1])
+    with _out_of_memory(spec, f"the input rings of {n_cells:,} cells × {depth} delays"):
+        rings = np.zeros((depth, 3, n_cells))
     built = Built(spec, groups, connections, {}, pool, seed, batches=batches,
-                  rings=np.zeros((depth, 3, n_cells)), modout=np.zeros(n_cells), fuse=fuse,
-                  layout=layout)
+                  rings=rings, modout=np.zeros(n_cells), fuse=fuse, layout=layout)
     built.modules = build_modules(spec, groups, built.modout, seed)
     built.propagation = propagation(list(connections.values()), n_cells, fuse)
     built.schedule = make_schedule(built)
@@ -139,3 +150,14 @@ def build(spec: SystemSpec, seed: int | None = None, fuse: bool = True,
     if built.backend == "compiled":
         compile_schedule(built)
     return built
+
+
+@contextmanager
+def _out_of_memory(spec: SystemSpec, what: str, path: KeyPath = ()) -> Iterator[None]:
+    """Turn a MemoryError while ``what`` is built into an error that names it (exit 1)."""
+    try:
+        yield
+    except MemoryError as exc:
+        where = f" ({spec.where(path)})" if path else ""
+        raise NeurosimError(f"out of memory building {what}{where}: {exc}; the estimate "
+                            "was within the limit (see NEUROSIM_MEMORY_LIMIT)") from None

@@ -70,6 +70,27 @@ class Arborization:
         """
         raise NotImplementedError
 
+    @classmethod
+    def most_cells(cls, p: Any, home: Topology, integral: bool) -> int:
+        """Return the most candidate cells :meth:`cells` lists for one pair.
+
+        For the memory estimate of a build (:mod:`neurosim.build.estimate`), in closed form:
+        by default every cell of the group, once. ``integral``: the centres are lattice
+        points (:attr:`Pattern.integral`).
+        """
+        return home.size
+
+    @staticmethod
+    def kept(p: Any) -> float:
+        """Return the expected fraction of candidates the ``initialization_probability`` keeps."""
+        q = p.initialization_probability
+        return 1.0 if q >= 1.0 else min(1.0, (np.floor(q * 100.0) + 0.5) / 100.0)
+
+
+def _span(width: int, integral: bool) -> int:
+    """Most integers in [c - w/2, c + w/2]: w, or w + 1 (an even w at an integral c)."""
+    return 2 * (width // 2) + 1 if integral else width + 1
+
 
 class _Shape(Arborization):
     """The cells of one shape of ``width`` × ``height`` around each centre."""
@@ -94,6 +115,11 @@ class _Shape(Arborization):
     ) -> CellLists:
         """Return the shape's cells around each centre."""
         return cls.shape(cx, cy, float(p.width), float(p.height))
+
+    @classmethod
+    def most_cells(cls, p: Any, home: Topology, integral: bool) -> int:
+        """Return the cells of the bounding rectangle (see :func:`_span`)."""
+        return _span(p.width, integral) * _span(p.height, integral)
 
 
 class _Window(Arborization):
@@ -133,6 +159,11 @@ class _Window(Arborization):
         pair, x, y = cls.shape(cx, cy, float(p.outer_width), float(p.outer_height))
         out = ~cls.inside(pair, x, y, cx, cy, float(p.inner_width), float(p.inner_height))
         return pair[out], x[out], y[out]
+
+    @classmethod
+    def most_cells(cls, p: Any, home: Topology, integral: bool) -> int:
+        """Return the cells of the outer shape's bounding rectangle (see :func:`_span`)."""
+        return _span(p.outer_width, integral) * _span(p.outer_height, integral)
 
 
 @ARBORIZATIONS.register("rect")
@@ -268,6 +299,11 @@ class ArbRandom(Arborization):
         pair, idx = _distinct_draws(len(np.atleast_1d(cx)), p.count, topo.size, rng)
         xy = topo.coords()[idx]
         return pair, xy[:, 0], xy[:, 1]
+
+    @classmethod
+    def most_cells(cls, p: Any, home: Topology, integral: bool) -> int:
+        """Return ``count``."""
+        return int(p.count)
 
 
 #: largest pairs × cells product for which ArbRandom tracks draws in a dense table

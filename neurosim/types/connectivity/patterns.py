@@ -22,6 +22,8 @@ from .subpopulations import (
     MappedSubPopulation,
     PointList,
     SubPopulation,
+    box,
+    count_cells,
     drop_outside,
     points_array,
     resolve,
@@ -77,6 +79,9 @@ class Pattern:
 
     type_name: ClassVar[str]
     Params: ClassVar[type[BaseParams]] = BaseParams
+    #: whether every pair joins two lattice points (no real projection points): an
+    #: arborization around an integral centre spans fewer cells (see :meth:`count`)
+    integral: ClassVar[bool] = False
 
     @staticmethod
     def pairs(p: Any, src: Topology, tgt: Topology) -> PatternPairs:
@@ -85,6 +90,16 @@ class Pattern:
         ``p`` is the type's validated ``Params``.
         """
         raise NotImplementedError
+
+    @staticmethod
+    def count(p: Any, src: Topology, tgt: Topology) -> int | None:
+        """Return the number of pairs, or an upper bound, without listing them.
+
+        For the memory estimate of a build (:mod:`neurosim.build.estimate`): the groups'
+        sizes are untrusted, so this is closed form. ``None``: not known without expanding
+        (the estimate then leaves the connection out).
+        """
+        return None
 
 
 @PATTERNS.register("mapped")
@@ -139,6 +154,18 @@ class PatternMapped(Pattern):
         fine, coarse = _map_into(p.mode, t, tgt, s)
         return _pairs(coarse, fine)
 
+    @staticmethod
+    def count(p: Params, src: Topology, tgt: Topology) -> int:
+        """Return the cells of the smaller side, times the rectangle of ``all`` (a bound)."""
+        (sw, sh), (tw, th) = box(p.source, src, "source"), box(p.target, tgt, "target")
+        if sw * sh > tw * th:
+            coarse, rx, ry = count_cells(p.target, tgt, "target"), sw / tw, sh / th
+        else:
+            coarse, rx, ry = count_cells(p.source, src, "source"), tw / sw, th / sh
+        if p.mode == "center":
+            return coarse
+        return coarse * (int(np.rint(rx)) + 1) * (int(np.rint(ry)) + 1)
+
 
 def _map_into(
     mode: str, fine: Cells, fine_topo: Topology, coarse: Cells
@@ -191,6 +218,8 @@ class PatternForeach(Pattern):
     With ``rect`` 1×1 this is all-to-all; larger arborizations add synapses per pair.
     """
 
+    integral = True
+
     class Params(BaseParams):
         """Parameters of ``foreach``."""
 
@@ -201,6 +230,11 @@ class PatternForeach(Pattern):
     def pairs(p: Params, src: Topology, tgt: Topology) -> PatternPairs:
         """Return the product of the two sub-populations."""
         return _product(resolve(p.source, src, "source").xy, resolve(p.target, tgt, "target").xy)
+
+    @staticmethod
+    def count(p: Params, src: Topology, tgt: Topology) -> int:
+        """Return the product of the two sub-populations' sizes."""
+        return count_cells(p.source, src, "source") * count_cells(p.target, tgt, "target")
 
 
 class PointTuple(BaseParams):
@@ -228,6 +262,8 @@ class PatternTuples(Pattern):
     :class:`~neurosim.errors.BuildError`.
     """
 
+    integral = True
+
     class Params(BaseParams):
         """Parameters of ``tuples``."""
 
@@ -250,6 +286,11 @@ class PatternTuples(Pattern):
             *(np.concatenate([getattr(q, a) for q in parts]) for a in ("sx", "sy", "tx", "ty"))
         )
 
+    @staticmethod
+    def count(p: Params, src: Topology, tgt: Topology) -> int:
+        """Return the sum of the tuples' products (points outside the groups included)."""
+        return sum(len(t.source) * len(t.target) for t in p.tuples)
+
 
 @PATTERNS.register("one_to_one")
 class PatternOneToOne(Pattern):
@@ -258,6 +299,8 @@ class PatternOneToOne(Pattern):
     No parameters. The groups must have the same number of cells; their shapes may differ
     (cells are matched by index). With equal shapes it equals IQR's ``mapped`` ``center``.
     """
+
+    integral = True
 
     class Params(BaseParams):
         """``one_to_one`` takes no parameters."""
@@ -272,6 +315,11 @@ class PatternOneToOne(Pattern):
             )
         return _pairs(src.coords(), tgt.coords())
 
+    @staticmethod
+    def count(p: Params, src: Topology, tgt: Topology) -> int:
+        """Return the size of the source."""
+        return src.size
+
 
 @PATTERNS.register("all_to_all")
 class PatternAllToAll(Pattern):
@@ -280,6 +328,8 @@ class PatternAllToAll(Pattern):
     No parameters. Pairs are source-major (all targets of source cell 0 first).
     """
 
+    integral = True
+
     class Params(BaseParams):
         """``all_to_all`` takes no parameters."""
 
@@ -287,3 +337,8 @@ class PatternAllToAll(Pattern):
     def pairs(p: Params, src: Topology, tgt: Topology) -> PatternPairs:
         """Return the product of all cells."""
         return _product(src.coords(), tgt.coords())
+
+    @staticmethod
+    def count(p: Params, src: Topology, tgt: Topology) -> int:
+        """Return the product of the sizes."""
+        return src.size * tgt.size

@@ -19,8 +19,8 @@ from ...errors import BuildError
 from ..base import Params as BaseParams
 from ..topology import Topology
 
-__all__ = ["Cells", "MappedSubPopulation", "PointList", "SubPopulation", "drop_outside",
-           "points_array", "resolve", "subpop_field"]
+__all__ = ["Cells", "MappedSubPopulation", "PointList", "SubPopulation", "box", "count_cells",
+           "drop_outside", "points_array", "resolve", "subpop_field"]
 
 # Lists, not tuples: the spec layer validates YAML in strict mode, which accepts only lists.
 #: 1-based lattice point ``[x, y]``
@@ -213,3 +213,28 @@ def resolve(sub: MappedSubPopulation, topo: Topology, role: str) -> Cells:
     xy = topo.coords()[idx]
     # PatternMapped never sees a list; these box values are not used.
     return Cells(xy, topo.width, topo.height, 0, 0)
+
+
+def box(sub: MappedSubPopulation, topo: Topology, role: str) -> tuple[int, int]:
+    """Return the (width, height) of the box :func:`resolve` gives, without listing cells."""
+    if sub.region is None:
+        return topo.width, topo.height
+    _, _, w, h = _fix_region(sub.region, topo, role)
+    return w, h
+
+
+def count_cells(sub: MappedSubPopulation, topo: Topology, role: str) -> int:
+    """Return the number of cells :func:`resolve` gives, in closed form on a rectangle.
+
+    Builds nothing the size of the group (its size is untrusted): a sparse group and a point
+    list are resolved, both as large as the lists the file holds.
+    """
+    if topo.points is not None:
+        return len(resolve(sub, topo, role).xy)
+    points = getattr(sub, "points", None)
+    if points is not None:
+        pts = points_array(points, role)
+        pts = pts[(pts[:, 0] <= topo.width) & (pts[:, 1] <= topo.height)]
+        return len(np.unique(pts, axis=0))
+    w, h = box(sub, topo, role)
+    return w * h
