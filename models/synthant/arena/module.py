@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import pickle
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -22,6 +23,7 @@ from ..export import arena_hints
 from ..layouts import LandmarkState, apply_manipulations, build_layout
 from ..replay import load_track
 from ..world import World
+from . import panel
 from .geometry import ArenaFacts
 from .params import ArenaParams
 from .sensing import PORTS, make_sensing
@@ -207,6 +209,18 @@ class Arena(Module):
     def export_hints(cls, trace: Trace, name: str) -> ExportHints:
         """Name pose, heading, nest, feeder, landmarks, resolution time (:mod:`synthant.export`)."""
         return arena_hints(trace, name)
+
+    def view_panel(self) -> dict[str, Any]:
+        """Offer the live view the arena's panel (:mod:`synthant.arena.panel`)."""
+        return {"kind": "arena", "scene": panel.scene(self)}
+
+    def view_state(self) -> dict[str, Any]:
+        """Return the panel's state: pose, landmarks, the peer's search."""
+        return panel.state(self)
+
+    def view_replay(self, rows: Mapping[str, np.ndarray]) -> dict[str, Any]:
+        """Return the panel's state from a trace's recorded pose."""
+        return panel.replay(rows)
 
     def step(self, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
         """Drive one tick (or follow the replay track), sense, and check for the feeder.
