@@ -191,3 +191,33 @@ class Module:
     def set_state(self, state: Any) -> None:
         """Restore what :meth:`get_state` returned."""
         self.__dict__.update(state)
+
+    # --- the live view's panel (neurosim view; neurosim/view/PROTOCOL.md "Panels") --------
+
+    def view_panel(self) -> dict[str, Any] | None:
+        """Return the panel this module offers the live view, or None (the default: none).
+
+        A panel is ``{"kind": str, "scene": JSON}``: ``kind`` names how the page draws it (a
+        kind the page does not know is shown as JSON) and ``scene`` is what does not change
+        from tick to tick (asked once per build). JSON means dicts, lists, str, numbers,
+        bools and None (numpy scalars and arrays are converted).
+        """
+        return None
+
+    def view_state(self) -> Any:
+        """Return the panel's small per-frame state (JSON), asked at most ~30 times a second.
+
+        Called between ticks in the simulation's thread; it must only read the module.
+        """
+        return None
+
+    def view_replay(self, rows: Mapping[str, np.ndarray]) -> Any:
+        """Return the panel's per-frame state of a replayed trace (JSON).
+
+        Parameters
+        ----------
+        rows : mapping of str to numpy.ndarray
+            This module's per-tick datasets (``/modules/<name>/<key>``) at the frame's row,
+            by key. The module is built from the trace's system, never stepped.
+        """
+        return None
