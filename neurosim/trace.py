@@ -1,8 +1,9 @@
 """Reading traces: the :class:`Trace` API behind ``neurosim inspect`` and ``neurosim plot``.
 
-A trace is read in SWMR-read mode, so the same code reads a finished file, a file the
-simulator is still writing (every property re-reads the current length) and the file of a
-killed run (which ordinary ``h5py.File(path)`` refuses to open: use ``swmr=True``).
+A trace is read in SWMR-read mode, so the same code reads a finished file and a file the
+simulator is still writing (every property re-reads the current length). The file of a killed
+run, which ordinary ``h5py.File(path)`` and other HDF5 tools refuse to open, is repaired first
+with a one-line notice (:mod:`neurosim.record.repair`; where it cannot be, it is read as it is).
 
 The number of complete rows is ``len(/ticks)``: the recorder extends ``/ticks`` last at every
 flush (see :mod:`neurosim.record`), so every series is read up to that length. Per-episode
@@ -20,33 +21,16 @@ import h5py
 import numpy as np
 
 from .errors import ConfigError, Location
+from .record.repair import repair_notice, superblock_offset
 
 __all__ = ["Trace"]
 
-_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 #: a dataset's shape as listed: (complete rows, *row shape)
 Shape = tuple[int, ...]
 # Attributes HDF5 itself manages (dimension scales); never shown as user metadata.
 _INTERNAL_ATTRS = frozenset(
     {"CLASS", "NAME", "DIMENSION_LIST", "REFERENCE_LIST", "DIMENSION_LABELS"}
 )
-
-
-def _is_hdf5(path: Path) -> bool:
-    """Check the HDF5 signature (at byte 0 or after a user block of 512 * 2**k bytes).
-
-    ``h5py.is_hdf5`` opens the file, which fails on a killed SWMR writer's file; reading the
-    signature does not.
-    """
-    size = path.stat().st_size
-    with open(path, "rb") as fh:
-        offset = 0
-        while offset + 8 <= size:
-            fh.seek(offset)
-            if fh.read(8) == _HDF5_SIGNATURE:
-                return True
-            offset = 512 if offset == 0 else offset * 2
-    return False
 
 
 def _py(value: Any) -> Any:
@@ -97,11 +81,12 @@ class Trace:
             raise ConfigError("no such trace file", where)
         if not self.path.is_file():
             raise ConfigError("not a file (expected an HDF5 trace)", where)
-        if not _is_hdf5(self.path):
+        if superblock_offset(self.path) is None:
             raise ConfigError("not an HDF5 file (expected a neurosim trace)", where)
+        repair_notice(self.path)
         try:
-            # swmr=True also opens a file whose writer was killed (its SWMR-write flag is left
-            # set) and one still being written; it is harmless for ordinary files.
+            # swmr=True opens a file still being written (and a killed run's that could not be
+            # repaired); it is harmless for ordinary files.
             self._f = h5py.File(self.path, "r", swmr=True)
         except OSError as e:
             raise ConfigError(f"cannot open trace: {e}", where) from e

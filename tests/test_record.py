@@ -405,7 +405,7 @@ def check_killed_trace(path: Path, n: int) -> int:
         for name in ("time", "groups/a/act", "groups/a/vm", "modules/arena/pose"):
             # /ticks is extended last at each flush, so no series can be shorter.
             assert f[name].shape[0] >= k, name
-    with Trace(path) as tr:
+    with Trace(path) as tr:  # repairs it first: a plain file with the same rows
         ticks = tr.ticks
         assert len(ticks) == k >= 21, "the explicit flush after tick 20 must be on disk"
         np.testing.assert_array_equal(ticks, np.arange(k))
@@ -427,7 +427,8 @@ def check_killed_trace(path: Path, n: int) -> int:
         for ev in events:
             kind, payload = expected_event(ev["tick"])
             assert ev["kind"] == kind and ev["payload"] == payload
-        assert "status: not closed" in tr.summary()
+        assert "status: killed" in tr.summary()
+    h5py.File(path, "r").close()
     return k
 
 

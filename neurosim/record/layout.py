@@ -20,6 +20,7 @@ from ..jsonio import json_default
 __all__ = [
     "FORMAT",
     "FORMAT_VERSION",
+    "LIBVER",
     "RESERVED",
     "EpisodeSeries",
     "Series",
@@ -32,6 +33,11 @@ __all__ = [
 
 FORMAT = "neurosim-trace"
 FORMAT_VERSION = 1
+
+#: HDF5 format bounds of a trace: SWMR needs the 1.10 format; object versions newer than 1.10's
+#: (HDF5 2.0 writes its own under ``"latest"``) would make traces unreadable by the HDF5 1.10
+#: tools many systems ship (h5dump, HDFView)
+LIBVER = ("v110", "latest")
 
 #: top-level names the recorder writes itself; no series may live below them
 RESERVED = frozenset({"ticks", "time", "episodes", "events"})

@@ -60,6 +60,10 @@ class _Stream:
             self.ds.attrs[key] = attr_value(value)
         return self.ds
 
+    def rewrite_bytes(self, n: int) -> int:
+        """Uncompressed bytes an append of ``n`` rows writes: the partial last chunk and them."""
+        return ((self.length % self.chunk_rows) + n) * self.row_bytes
+
     def append(self, rows: np.ndarray) -> None:
         """Append ``rows`` and flush this dataset to disk.
 

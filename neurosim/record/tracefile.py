@@ -2,10 +2,22 @@
 
 See :mod:`neurosim.record` for why everything is created before SWMR is switched on, why the
 closing attributes need the file reopened, and why ``/ticks`` is appended last.
+
+A full disk must not cost the rows already written. Before each flush the free space of the
+file system is compared with what the flush may need (:class:`DiskFull` if it does not fit):
+HDF5 is then never asked to write, and the file closes normally. If a write fails inside HDF5
+all the same (another process filled the disk meanwhile), HDF5's caches no longer match the
+file, and closing would flush them over the state SWMR kept consistent (measured: a closed
+file whose ``/ticks`` had lost every row); the file is then abandoned instead: closed with its
+descriptor pointing to ``/dev/null``, so it stays as the failure left it, like a killed run's
+(readable, and repaired by ``neurosim repair``).
 """
 
 from __future__ import annotations
 
+import errno
+import os
+import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -14,9 +26,51 @@ import h5py
 import numpy as np
 
 from ..errors import ConfigError, Location
-from .layout import RESERVED, EpisodeSeries, Series, attr_value
+from .layout import LIBVER, RESERVED, EpisodeSeries, Series, attr_value
+from .repair import WriterLock
 from .stream import _Stream
 from .writer import _Block
+
+#: Free space a flush leaves for HDF5's metadata and for the close and its attributes.
+SPACE_RESERVE = 1 << 20
+
+
+class DiskFull(OSError):
+    """The file system has too little space for the next flush; nothing of it was written."""
+
+
+def check_output(path: Path) -> None:
+    """Refuse an output path that a trace cannot be written to, touching nothing there.
+
+    Raises
+    ------
+    ConfigError
+        If ``path`` is a directory, its directory is missing or not writable, the file exists
+        and cannot be written, or a running process is writing it.
+    """
+    where = Location(str(path))
+    parent = path.parent
+    if path.is_dir():
+        raise ConfigError("the output is a directory (expected a trace file name)", where)
+    if not parent.is_dir():
+        what = "is not a directory" if parent.exists() else "does not exist"
+        raise ConfigError(f"the output directory {parent} {what}", where)
+    try:  # permissions, read-only mounts and ACLs alike: the one test is to write there
+        fd, probe = tempfile.mkstemp(prefix=".neurosim-probe-", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise ConfigError(f"cannot write in the output directory {parent}: {e.strerror or e}",
+                          where) from e
+    if path.exists():
+        lock = WriterLock(path)
+        try:
+            free = lock.acquire()  # opens the file for writing without truncating it
+        except OSError as e:
+            raise ConfigError(f"cannot write the output file: {e.strerror or e}", where) from e
+        lock.release()
+        if not free:
+            raise ConfigError("a running process is writing this trace", where)
 
 
 class _TraceFile:
@@ -91,6 +145,9 @@ class _TraceFile:
         for st in self.streams:
             st.attrs.setdefault("row_index", "/ticks")
         self._file: h5py.File | None = None
+        self._lock = WriterLock(path)
+        #: set when a write failed inside HDF5: the file is abandoned, not closed
+        self._failed = False
 
     @property
     def row_bytes(self) -> int:
@@ -110,16 +167,24 @@ class _TraceFile:
             + [0]
         )
         try:
+            # held until the recorder is done: a flagged file without it is a killed run's
+            locked = self._lock.acquire()
+        except OSError as e:
+            raise ConfigError(f"cannot create trace file: {e}", Location(str(self.path))) from e
+        if not locked:
+            raise ConfigError("a running process is writing this trace", Location(str(self.path)))
+        try:
             # The chunk cache must hold a dataset's open chunk, or every flush would read it
             # back and decompress it before appending; w0=1 evicts completed chunks first.
             f = h5py.File(
                 self.path,
                 "w",
-                libver="latest",
+                libver=LIBVER,
                 rdcc_nbytes=max(1 << 20, 2 * max_chunk),
                 rdcc_w0=1.0,
             )
         except OSError as e:
+            self._lock.release()
             raise ConfigError(f"cannot create trace file: {e}", Location(str(self.path))) from e
         try:
             for key, value in self.attrs.items():
@@ -144,11 +209,51 @@ class _TraceFile:
             f.swmr_mode = True
         except BaseException:
             f.close()
+            self._lock.release()
             raise
         self._file = f
 
     def append(self, block: _Block) -> None:
-        """Append a block. The order is the commit protocol described in :mod:`neurosim.record`."""
+        """Append a block. The order is the commit protocol described in :mod:`neurosim.record`.
+
+        Raises
+        ------
+        DiskFull
+            If the block may not fit on the file system; nothing was written.
+        """
+        self._check_space(block)
+        try:
+            self._append(block)
+        except BaseException:
+            self._failed = True
+            raise
+
+    def _check_space(self, block: _Block) -> None:
+        """Raise :class:`DiskFull` unless the file system has room for ``block`` and a close.
+
+        The bound is uncompressed: each dataset's partial last chunk, which a flush rewrites
+        elsewhere, plus the new rows, plus :data:`SPACE_RESERVE`.
+        """
+        if not hasattr(os, "statvfs"):  # pragma: no cover - Windows
+            return
+        n = block.n
+        need = SPACE_RESERVE
+        if n:
+            for st in (*self.streams, self._time, self._ticks):
+                need += st.rewrite_bytes(n)
+        if block.episodes:
+            need += self._episodes.rewrite_bytes(len(block.episodes))
+            for st in self.ep_streams.values():
+                need += st.rewrite_bytes(len(block.episodes))
+        if block.events:
+            need += self._events.rewrite_bytes(len(block.events))
+        st = os.statvfs(self.path.parent)
+        free = st.f_bavail * st.f_frsize
+        if free < need:
+            raise DiskFull(errno.ENOSPC, f"{os.strerror(errno.ENOSPC)} ({free} bytes free, the "
+                           f"next flush may need {need})", str(self.path))
+
+    def _append(self, block: _Block) -> None:
         n = block.n
         if n:
             for st, buf in zip(self.streams, block.data, strict=True):
@@ -164,11 +269,31 @@ class _TraceFile:
         if block.events:
             self._events.append(np.array(block.events, dtype=self.event_dtype))
 
+    @property
+    def failed(self) -> bool:
+        """Whether a write failed inside HDF5 (:meth:`close` then abandons the file)."""
+        return self._failed
+
     def close(self) -> None:
-        """Close the file (nothing is written after this but :meth:`add_root_attrs`)."""
-        if self._file is not None:
-            self._file.close()
-            self._file = None
+        """Close the file (nothing is written after this but :meth:`add_root_attrs`).
+
+        After a write failed inside HDF5 the file is abandoned instead (see the module's
+        docstring): HDF5 closes it with its descriptor on ``/dev/null``, writing nothing.
+        """
+        f, self._file = self._file, None
+        if f is None:
+            return
+        if self._failed:
+            null = os.open(os.devnull, os.O_RDWR)
+            try:
+                os.dup2(null, f.id.get_vfd_handle())
+            finally:
+                os.close(null)
+        f.close()
+
+    def release(self) -> None:
+        """Release the writer's lock: from now on the file may be repaired or rewritten."""
+        self._lock.release()
 
     def add_root_attrs(self, attrs: Mapping[str, Any]) -> None:
         """Reopen the closed file in normal mode and add root attributes."""

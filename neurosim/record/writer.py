@@ -58,12 +58,15 @@ class _BlockWriter:
     error : BaseException or None
         The first failure of ``write``; after it the thread writes nothing more (the file's
         state is unknown) but still returns blocks, so the recorder never waits forever.
+    error_tick : int or None
+        The first tick of the block that failed: the file holds no row from it on.
     """
 
     def __init__(self, write: Callable[[_Block], None], rows: int, series: Sequence[_Stream],
                  background: bool, name: str) -> None:
         self._write = write
         self.error: BaseException | None = None
+        self.error_tick: int | None = None
         self.first = _Block(rows, series)
         self._thread: threading.Thread | None = None
         if background:
@@ -85,7 +88,7 @@ class _BlockWriter:
             try:
                 self._write(block)
             except Exception as e:
-                self.error = e
+                self._failed(block, e)
                 raise
             finally:
                 block.episodes = []
@@ -117,10 +120,19 @@ class _BlockWriter:
                 if self.error is None:  # after a failure the file state is unknown: stop
                     self._write(block)
             except BaseException as e:
-                self.error = e
+                self._failed(block, e)
             finally:
                 if block is not None:
                     block.episodes = []
                     block.events = []
                     self._free.put(block)
                 self._work.task_done()
+
+    def _failed(self, block: _Block, error: BaseException) -> None:
+        self.error = error
+        if block.n:
+            self.error_tick = int(block.ticks[0])
+        elif block.events:
+            self.error_tick = block.events[0][0]
+        elif block.episodes:
+            self.error_tick = block.episodes[0][0][2]  # the episode's end tick
