@@ -104,7 +104,7 @@ def positive_int(text: str) -> tuple[int, bool]:
     """Read an IQR integer attribute as ``(value >= 1, whether the text was exactly it)``."""
     try:
         n = int(round(float(text)))
-    except ValueError:
+    except (ValueError, OverflowError):  # not a number, or inf (also "9" * 400)
         n = 0
     return max(n, 1), n >= 1 and str(n) == text.strip()
 
