@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 from . import export, view
 from .errors import ConfigError, NeurosimError, SimulationError
+from .record import repair
 
 if TYPE_CHECKING:  # pragma: no cover
     from .spec.schema import SystemSpec
@@ -34,6 +35,7 @@ EPILOG = """examples:
   neurosim import-iqr Lego.iqr -o lego.yaml
   neurosim export traces/ant.h5 --format nwb -o ant.nwb
   neurosim view systems/synthant.yaml
+  neurosim repair traces/ant.h5
 
 exit codes: 0 success, 2 bad input (config, usage, unreadable file), 1 failure during a run.
 """
@@ -92,6 +94,7 @@ def parser() -> argparse.ArgumentParser:
     iqr.add_parser(sub)
     export.add_parser(sub)
     view.add_parser(sub)
+    repair.add_parser(sub)
     return ap
 
 
@@ -276,4 +279,4 @@ def cmd_import_iqr(args: argparse.Namespace) -> int:
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "run": cmd_run, "validate": cmd_validate, "schedule": cmd_schedule, "inspect": cmd_inspect,
     "plot": cmd_plot, "sweep": cmd_sweep, "import-iqr": cmd_import_iqr,
-    "export": export.cmd_export, "view": view.cmd_view}
+    "export": export.cmd_export, "view": view.cmd_view, "repair": repair.cmd_repair}
