@@ -170,6 +170,17 @@ processes:
         shape: [2, 1]
         doc: "[left, right] towards the search target, gated: (drive + 100 search_on - 100)+"
         neuron: {type: linear_threshold}
+      search_steer_ahead:
+        shape: [8, 1]
+        doc: "search_target_j * compass_j: sums to 2 |T| cos(phi_T - theta), + ahead, - behind"
+        neuron: {type: synthant.product}
+      search_behind:
+        shape: 1
+        doc: >-
+          -2 |T| cos(phi_T - theta) = -cos (|T| = 0.5 m), passed from 0.7 on: the search
+          target lies within 45 deg of straight behind, where the sin drive is too weak to
+          turn; it turns the robot left, round to the target
+        neuron: {type: linear_threshold, threshold: 0.7}
       # --- the pose of an encounter's onset image ------------------------------------------
       # encounter_id rises 5 ticks after the camera group shows the onset image (adaptive.yaml);
       # that image, the compass of the same tick and hda_global one tick later show one pose.
@@ -319,6 +330,22 @@ connections:
      synapse: {type: fixed, weight: 100.0}}
   - {name: search_steer, source: search_turn, target: motor, pattern: {type: tuples, tuples: [
        {source: [[1, 1]], target: [[3, 1]]}, {source: [[2, 1]], target: [[4, 1]]}]}}
+  # A target behind: the sin drive 2 |T| sin(phi_T - theta) vanishes there, so a robot that had
+  # passed a flight's end (a loop's excursion ends inside the turning circle, v0 / omega_max =
+  # 0.075 m) drove straight on, away from its anchor, e.g. into the feeder's odour. Within 45
+  # deg of straight behind the robot turns left at full rate until the target is no longer
+  # behind; the sin drive then steers it in.
+  - {name: search_to_ahead, source: search_target, target: search_steer_ahead, pattern: one_to_one}
+  - {name: search_compass_ahead, source: compass, target: search_steer_ahead, kind: modulatory,
+     pattern: one_to_one}
+  - {name: search_ahead_sum, source: search_steer_ahead, target: search_behind, kind: inhibitory,
+     pattern: {type: foreach, source: all, target: all}}
+  - {name: search_behind_left, source: search_behind, target: search_turn,
+     pattern: {type: foreach, source: all, target: {points: [[1, 1]]}},
+     synapse: {type: fixed, weight: 2.0}}
+  - {name: search_behind_not_right, source: search_behind, target: search_turn, kind: inhibitory,
+     pattern: {type: foreach, source: all, target: {points: [[2, 1]]}},
+     synapse: {type: fixed, weight: 2.0}}
 
   # ======================================================================================
   # arbitration (docs/model.md §1.6) by inhibition; 10 > 8.5, the most a gated turn cell can hold

@@ -235,6 +235,29 @@ def test_theta_reach_reading_scales_the_anchor_step():
     assert len(a) == 2 and a[1].x == pytest.approx(1.4) and a[1].t == pytest.approx(8.0, abs=2 * DT)
 
 
+def test_theta_range_reading_scales_the_tether_and_the_flights():
+    for theta, radius in ((4.0, 0.3), (16.0, 1.2)):  # R_t·θ/8
+        s = LevySearch(LevyParams(theta_reading="range", T_search_max=1e9),
+                       np.random.default_rng(5))
+        s.start((0.0, 0.0), "missing", 0.1, theta=theta)
+        s.step((0.0, 0.0), dt=DT)
+        lengths = []
+        for _ in range(400):
+            s.step((0.0, 0.0), dt=DT, avoiding=True)
+            s.step((0.0, 0.0), dt=DT)
+            lengths.append(s.flight["length"])
+        assert max(lengths) <= 1.5 * theta / 8.0 and max(lengths) > 0.5 * 1.5 * theta / 8.0
+        for _ in range(50):  # just beyond the scaled tether: the bearing back is enforced
+            s.step((radius + 0.05, 0.0), dt=DT, avoiding=True)
+            s.step((radius + 0.05, 0.0), dt=DT)
+            d = (s.flight["direction"] - math.pi + math.pi) % (2 * math.pi) - math.pi
+            assert abs(d) <= math.radians(45) + 1e-12
+    s = LevySearch(LevyParams(theta_reading="range"), np.random.default_rng(0))
+    s.start((2.0, 0.0), "missing", 0.1, theta=16.0)
+    follow_anchor(s, int(8.5 / DT))  # windows last reach_window; the anchor steps Δ
+    assert s.anchors[1].x == pytest.approx(1.7) and s.anchors[1].t == pytest.approx(8.0, abs=2 * DT)
+
+
 # --------------------------------------------------------------------------- con and ending
 
 
@@ -302,6 +325,21 @@ def test_search_max_time_aborts():
     _, cmds = unicycle(s, (1.0, 0.0), 0.0, int(11 / DT))
     assert cmds[-1].ended == "timeout"
     assert len(cmds) == pytest.approx(10 / DT, abs=2)
+
+
+def test_no_search_after_a_timeout_in_the_same_run():
+    s = LevySearch(LevyParams(T_search_max=1.0), np.random.default_rng(0))
+    s.start((1.0, 0.0), "missing", 0.1)
+    unicycle(s, (1.0, 0.0), 0.0, int(1.5 / DT))
+    assert s.last_ended == "timeout" and s.timed_out == 1
+    assert not s.start((1.0, 0.0), "missing", 0.1)  # the run falls back on vector and odour
+    s.new_run()
+    assert s.start((1.0, 0.0), "missing", 0.1)
+    lifted = LevySearch(LevyParams(T_search_max=1.0, max_timeouts_per_run=None),
+                        np.random.default_rng(0))
+    lifted.start((1.0, 0.0), "missing", 0.1)
+    unicycle(lifted, (1.0, 0.0), 0.0, int(1.5 / DT))
+    assert lifted.start((1.0, 0.0), "missing", 0.1)
 
 
 def test_start_above_eps_ends_at_once():

@@ -40,6 +40,10 @@ Decisions the spec leaves open (§10 asks for them to be explicit)
   lasts ``reach_window`` and θ sets how far the anchor steps back per window,
   Δ_eff = Δ · θ / ``reach_theta_ref``; a more intense search returns to familiar terrain sooner,
   which is the only mechanism by which con rises (§10.3), so T_ε should fall with θ.
+  ``"range"`` reads θ as the search's spatial intensity: windows last ``reach_window``, the
+  anchor steps Δ, and the tether radius and the longest flight scale with θ / ``reach_theta_ref``
+  (R_t = 0.3, 0.6, 1.2 m for θ = 4, 8, 16 s), so a more intense search covers a wider disc
+  around each anchor and meets the familiar landmarks beside it sooner.
 """
 
 from .flights import levy_cdf, levy_fisher_information, levy_lengths, levy_median, levy_mle_mu

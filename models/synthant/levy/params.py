@@ -54,6 +54,11 @@ class LevyParams(Params):
         Cruise speed (m/s), which scales the transit and flight timeouts.
     max_lc_per_run : int
         F5: at most one low-confidence search per run (0 disables them, a large value lifts F5).
+    max_timeouts_per_run : int or None
+        Once this many searches of a run have ended at ``T_search_max`` (confidence could not
+        be regained), the run starts no more: the ant follows the stored feeder vector and the
+        odour (§3.1's abort) instead of searching again at the next missing landmark.
+        ``None``: no limit.
     lc_max_windows : int, optional
         F5's extra option: end a low-confidence search after this many windows (``None``: off).
     con_mode : {"events", "distinct"}
@@ -63,10 +68,12 @@ class LevyParams(Params):
         Experiment (b) (§4.2): every search uses this θ (s) whatever its kind and the
         violating landmark's r; ``None`` (default) uses θ_miss / θ_lc as above. An explicit
         ``theta`` passed to :meth:`LevySearch.start` still wins.
-    theta_reading : {"dwell", "reach"}
-        How θ acts (module notes): dwell time per anchor (§3.1), or anchor step per window.
+    theta_reading : {"dwell", "reach", "range"}
+        How θ acts (module notes): dwell time per anchor (§3.1), anchor step per window, or the
+        walk's extent (tether radius and longest flight) around the anchor.
     reach_window, reach_theta_ref : float
-        Under ``reach``: window length (s) and the θ at which the anchor step is Δ.
+        Under ``reach`` and ``range``: window length (s) and the θ at which the anchor step
+        (``reach``) or the extent (``range``) is the default one.
     """
 
     mu: float = Field(2.0, ge=1.0, le=3.0)
@@ -91,10 +98,11 @@ class LevyParams(Params):
     flight_timeout_extra: NonNegativeFloat = 2.0
     v0: PositiveFloat = 0.15
     max_lc_per_run: int = Field(1, ge=0)
+    max_timeouts_per_run: int | None = Field(1, ge=1)
     lc_max_windows: int | None = Field(None, ge=1)
     con_mode: Literal["events", "distinct"] = "events"
     theta_fixed: PositiveFloat | None = None
-    theta_reading: Literal["dwell", "reach"] = "dwell"
+    theta_reading: Literal["dwell", "reach", "range"] = "dwell"
     reach_window: PositiveFloat = 8.0
     reach_theta_ref: PositiveFloat = 8.0
 

@@ -73,6 +73,7 @@ class LevySearch:
         self.params = params if params is not None else LevyParams()
         self.rng = rng if rng is not None else np.random.default_rng()
         self.lc_started = 0  # low-confidence searches started this run (F5)
+        self.timed_out = 0  # searches of this run that ended at T_search_max
         self.searches = 0  # searches started since construction
         self.last_ended: str | None = None
         self._clear()
@@ -143,9 +144,11 @@ class LevySearch:
         return max(p.theta_floor, p.theta_lc * (1.0 - confidence / p.r_low))
 
     def new_run(self) -> None:
-        """Start of an episode: stop any search and re-allow one low-confidence search (F5)."""
+        """Start of an episode: stop any search, re-allow one low-confidence search (F5) and
+        searches after a timeout."""
         self.stop()
         self.lc_started = 0
+        self.timed_out = 0
 
     def start(
         self,
@@ -175,10 +178,14 @@ class LevySearch:
         Returns
         -------
         bool
-            False, and nothing changes, when a search is already active (no nested searches)
-            or the run's low-confidence searches are used up (F5).
+            False, and nothing changes, when a search is already active (no nested searches),
+            the run's low-confidence searches are used up (F5), or ``max_timeouts_per_run``
+            of its searches have timed out.
         """
         if self._active:
+            return False
+        if (self.params.max_timeouts_per_run is not None
+                and self.timed_out >= self.params.max_timeouts_per_run):
             return False
         if kind == "low_confidence" and self.lc_started >= self.params.max_lc_per_run:
             return False
@@ -245,6 +252,7 @@ class LevySearch:
         if odour_detected:
             return self._end(END_ODOUR)
         if self._t > p.T_search_max:
+            self.timed_out += 1
             return self._end(END_TIMEOUT)
         if self._con > p.eps:  # a search seeded above ε (or one left there) ends at once
             return self._end(END_CONFIDENT)
@@ -356,7 +364,7 @@ class LevySearch:
         return SearchCommand("done", con=self._con, anchor=np.array(self._anchor), ended=reason)
 
     def _window_length(self) -> float:
-        return self.params.reach_window if self.params.theta_reading == "reach" else self._theta
+        return self._theta if self.params.theta_reading == "dwell" else self.params.reach_window
 
     def _anchor_step(self) -> float:
         p = self.params
@@ -404,11 +412,17 @@ class LevySearch:
             self._anchor = (0.0, 0.0) if s >= 1.0 else (x - s * x, y - s * y)
         self._anchors.append((self._t, self._i[0], self._i[1], cause))
 
+    def _extent(self) -> float:
+        """The walk's scale: 1, or θ / θ_ref under ``theta_reading="range"``."""
+        p = self.params
+        return self._theta / p.reach_theta_ref if p.theta_reading == "range" else 1.0
+
     def _draw_flight(self, pos: tuple[float, float]) -> None:
         p = self.params
-        length = levy_lengths(self.rng, None, p.mu, p.l_min, p.l_max)
+        k = self._extent()
+        length = levy_lengths(self.rng, None, p.mu, p.l_min, max(p.l_max * k, 2.0 * p.l_min))
         ax, ay = self._i
-        if _dist(pos, self._i) > p.R_t:
+        if _dist(pos, self._i) > p.R_t * k:
             # the tether keeps the walk "from i": head back within ±45° of the bearing to i
             half = math.radians(p.tether_half_angle_deg)
             phi = math.atan2(ay - pos[1], ax - pos[0]) + self.rng.uniform(-half, half)

@@ -17,7 +17,7 @@ NAME = "confidence_recovery"
 #: dotted key of the search parameters (``--set`` prefix)
 SEARCH_KEY = "processes.contextual.module.params.search"
 THETAS = (4.0, 8.0, 16.0)
-READINGS = ("dwell", "reach")
+READINGS = ("dwell", "reach", "range")
 CASES = ("low_confidence", "missing")
 
 
