@@ -21,12 +21,21 @@ Grammar of the command line:
 Every combination is validated (and built once, with the first seed) before anything is
 submitted, so a configuration error stops the sweep with ``FILE:LINE:COL`` before any run starts.
 
-Resuming: a run is finished when its trace exists with the root attribute
-``status == "complete"`` and was made from the same resolved system (its ``system_yaml`` and
-``seed`` attributes match). Runs write to ``NAME.h5.part`` and rename it to ``NAME.h5`` when
-they end, so a run killed midway never looks finished; rerunning the same command computes only
-the runs that are not finished. A failed run's trace (``status == "failed"``, rows up to the
-failure) is kept under its name and recomputed on the next sweep.
+Faults: a worker that dies while running a run (SIGKILL, out of memory, a crash) costs that
+attempt only; the scheduler starts the run again on another worker, and it has one row in the
+summary with its ``attempts``. A run whose workers die four times (dask's
+``distributed.scheduler.allowed-failures``, 3 retries) is failed, as is one that raises: the
+other runs go on, and the command exits 1.
+
+Resuming: a run is finished when ``summary.json`` lists it complete and its trace exists with
+the root attribute ``status == "complete"``, made from the same resolved system (its
+``system_yaml`` and ``seed`` attributes match). Every attempt at a run writes a file of its own
+(``NAME.h5.<8 hex>.part``) and renames it to ``NAME.h5`` when it ends, and the summary row is
+written (atomically) after that, so a run killed midway never looks finished and a trace is
+replaced in one step; rerunning the same command computes only the runs that are not finished
+(the files of attempts that never ended are removed). A failed run's trace
+(``status == "failed"``, rows up to the failure) is kept under its name and recomputed on the
+next sweep.
 
 With ``--scheduler``, the workers must have neurosim and the system's plugins installed and see
 the system file and the output directory under the same paths (a shared filesystem).

@@ -21,6 +21,7 @@ EPILOG = """examples:
 --seeds A:B is A <= seed < B; also 7 or 1,4,10:12. --set KEY=V1,V2 sweeps KEY (values are YAML,
 split on commas outside brackets and quotes: a=[1,2] is one list); a single value is fixed.
 Rerunning the same command resumes: finished runs (trace with status complete) are kept.
+A run whose worker dies is started again on another worker (up to 3 times).
 exit codes: 0 all runs complete, 1 a run failed, 2 bad input (nothing was run).
 """
 
@@ -84,6 +85,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"{summary['system']['name']}: {summary['runs_total']} run(s) "
               f"({summary['submitted']} run, {summary['reused']} already finished): "
-              f"{summary['complete']} complete, {summary['failed']} failed "
-              f"-> {Path(args.output) / SUMMARY}")
+              f"{summary['complete']} complete, {summary['failed']} failed"
+              + (f", {summary['retried']} retried after a worker died" if summary["retried"]
+                 else "")
+              + f" -> {Path(args.output) / SUMMARY}")
     return 1 if summary["failed"] else 0

@@ -5,6 +5,14 @@ jobs through :func:`run_jobs`: a :class:`distributed.LocalCluster` of single-thr
 processes (or an existing cluster by its scheduler address, or this process for debugging),
 a tqdm bar, jobs already done skipped, the longest known jobs first, and every failure reported
 as the failed job's :class:`Outcome` instead of stopping the others.
+
+A worker that dies while it runs a job (killed, out of memory, a crash in compiled code) costs
+that attempt only: the scheduler reruns the job on another worker (a local cluster's nanny
+restarts the dead one), up to ``distributed.scheduler.allowed-failures`` times (dask's default
+3, read by the scheduler: an external one has its own setting). The job then has one outcome,
+whose ``attempts`` counts the starts. A job whose workers died more often than that is reported
+failed with the count; one that raises is not retried (its error is the same every time).
+dask's ``retries=`` is not used: it reruns jobs that raise, never jobs whose worker died.
 """
 
 from __future__ import annotations
@@ -59,12 +67,16 @@ class Outcome:
     value : Any
         ``fn(*args)``; None when it failed.
     error : str or None
-        The exception message when the job raised or its worker died; None on success.
+        The exception message when the job raised or its workers died; None on success.
+    attempts : int
+        How many times the job was started: 1, plus one for each worker that died while it
+        ran the job (the scheduler then started it again elsewhere).
     """
 
     job: Job
     value: Any = None
     error: str | None = None
+    attempts: int = 1
 
     @property
     def ok(self) -> bool:
@@ -212,6 +224,14 @@ def _one_thread_per_worker() -> Iterator[None]:
                 os.environ[k] = v
 
 
+def _killed_message(exc: Any) -> str:
+    """Return the error of a job whose every attempt ended with its worker dying."""
+    n = exc.allowed_failures + 1
+    return (f"its worker died {'once' if n == 1 else f'{n} times'} while running it (killed, "
+            "out of memory, or a crash in compiled code); not retried further; the last one was "
+            f"{exc.last_worker.address}")
+
+
 def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
                 finish: Callable[[Outcome], None]) -> None:
     """Run ``todo`` on a local cluster of ``workers`` (or ``scheduler``); finish each.
@@ -223,9 +243,12 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
     free up keeps every worker busy to the end, longest first, for one scheduler round trip
     (milliseconds) per job. The number of threads is read again after each job, so workers
     that join an existing cluster get jobs.
+
+    A job's attempts are read from the scheduler (its count of workers that died running the
+    task) while its future is held, one round trip per job.
     """
     require_distributed()
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, KilledWorker, LocalCluster, as_completed
 
     dask_log = logging.getLogger("distributed")  # the CLI logs INFO: keep dask's quiet
     level = dask_log.level
@@ -248,6 +271,15 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
                                   f"{exc}") from None
             running = as_completed(loop=client.loop)
 
+            def deaths(dask_scheduler: Any, key: str) -> int:
+                # runs on the scheduler: a local function is pickled by value, so an external
+                # scheduler need not have neurosim installed
+                task = dask_scheduler.tasks.get(key)
+                return 0 if task is None else int(task.suspicious)
+
+            def attempts(fut: Any) -> int:
+                return 1 + int(client.run_on_scheduler(deaths, key=fut.key))
+
             def hand_out() -> None:
                 # at least one job in flight: it waits for a worker to join an empty cluster
                 threads = max(1, sum(client.nthreads().values()))
@@ -264,10 +296,13 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
                 hand_out()  # the freed thread starts its next job before this result is read
                 try:
                     value = fut.result()
-                except Exception as exc:  # the job raised, or its worker died
-                    finish(Outcome(job, error=error_message(exc)))
+                except KilledWorker as exc:  # its workers died more often than allowed
+                    finish(Outcome(job, error=_killed_message(exc),
+                                   attempts=exc.allowed_failures + 1))
+                except Exception as exc:  # the job raised
+                    finish(Outcome(job, error=error_message(exc), attempts=attempts(fut)))
                 else:
-                    finish(Outcome(job, value))
+                    finish(Outcome(job, value, attempts=attempts(fut)))
                 fut.release()
         finally:
             if client is not None:

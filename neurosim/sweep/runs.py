@@ -9,6 +9,7 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import os
+import re
 import time
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
@@ -23,6 +24,10 @@ from .plan import grid_texts, parse_seeds, plan
 __all__ = ["SUMMARY", "run_one", "sweep"]
 
 SUMMARY = "summary.json"
+
+#: an attempt's file (``NAME.h5.<8 hex>.part``, or ``NAME.h5.part`` as written before attempts
+#: had files of their own); group 1 is the trace it becomes
+_ATTEMPT = re.compile(r"(.+\.h5)(?:\.[0-9a-f]{8})?" + re.escape(PART))
 
 
 def _now() -> str:
@@ -45,14 +50,39 @@ def _trace_info(path: Path) -> dict[str, Any]:
             "episodes": {"count": len(episodes), "outcomes": dict(sorted(outcomes.items()))}}
 
 
+def _attempt_file(final: Path) -> Path:
+    """Return a file of its own for one attempt at a run: ``NAME.h5.<8 hex>.part``.
+
+    Two attempts at one run can be writing at once: a worker the scheduler gave up on (lost
+    heartbeats) that still runs, or a killed sweep's job still running on an external cluster
+    while the restarted sweep runs it again. Each writes its own file and renames it to the
+    trace when it ends, so neither truncates, renames or reads the other's half-written file;
+    the last to end leaves its trace (the same data: same system, same seed).
+    """
+    return final.with_name(f"{final.name}.{os.urandom(4).hex()}{PART}")
+
+
+def _remove_leftovers(out: Path, traces: Iterable[str]) -> None:
+    """Remove the attempt files of these traces in ``out``: attempts that never ended.
+
+    Their writers are dead (a killed worker or sweep), or write results nobody waits for (a
+    killed sweep's job on an external cluster: it then finds its file gone and ends failed).
+    """
+    wanted = set(traces)
+    for entry in os.scandir(out):
+        m = _ATTEMPT.fullmatch(entry.name)
+        if m is not None and m.group(1) in wanted:
+            Path(entry.path).unlink(missing_ok=True)
 
 
 def run_one(path: str, seed: int, overrides: list[str], out: str) -> dict[str, Any]:
     """Run one sweep point (in a worker) and return its summary record.
 
-    Loads the system (which imports its plugins in the worker), runs it into ``out + ".part"``
-    and renames that to ``out`` when the run ends, complete or failed. Never raises for a
-    failing run: the error is in the record.
+    Loads the system (which imports its plugins in the worker), runs it into a file of this
+    attempt's own (:func:`_attempt_file`) and renames that to ``out`` when the run ends,
+    complete or failed: ``out`` is never a half-written trace, and an earlier trace there is
+    replaced in one step. Never raises for a failing run: the error is in the record (a
+    ``SystemExit`` too, which would otherwise end the worker and be retried on the next).
 
     Parameters
     ----------
@@ -76,13 +106,12 @@ def run_one(path: str, seed: int, overrides: list[str], out: str) -> dict[str, A
     from ..spec.load import load
 
     final = Path(out)
-    part = final.with_name(final.name + PART)
+    part = _attempt_file(final)
     started, t0 = _now(), time.perf_counter()
     status, error = "complete", None
     try:
-        part.unlink(missing_ok=True)
         run(load(path, overrides, seed=seed), part)
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:  # e.g. a plugin calling sys.exit()
         status, error = "failed", error_message(exc)
     wall = time.perf_counter() - t0
     info = _trace_info(part) if part.exists() else {}
@@ -151,7 +180,8 @@ def sweep(path: str | Path, seeds: str | int | Iterable[int],
     -------
     dict
         The summary, as written to ``out_dir/summary.json``; ``submitted`` is the number of runs
-        computed by this call (the others were finished already).
+        computed by this call (the others were finished already), ``retried`` the number of
+        them started again because a worker died running them (a run's ``attempts``).
 
     Raises
     ------
@@ -183,6 +213,8 @@ def sweep(path: str | Path, seeds: str | int | Iterable[int],
     parsed = {(k, v): yamlio.parse_scalar(v, Location(f"<command line> --set {k}={v}"))
               for k, vs in texts.items() for v in vs}
     out.mkdir(parents=True, exist_ok=True)
+    traces = [r["name"] + ".h5" for r in runs]
+    _remove_leftovers(out, traces)  # of a killed sweep's attempts
     previous: dict[str, dict] = {}
     try:
         old = json.loads((out / SUMMARY).read_text())
@@ -195,17 +227,22 @@ def sweep(path: str | Path, seeds: str | int | Iterable[int],
     for i, r in enumerate(runs):
         rec = {"name": r["name"], "seed": r["seed"],
                "overrides": {k: parsed[k, v] for k, v in r["values"].items()},
-               "trace": r["name"] + ".h5", "status": "pending", "error": None,
+               "trace": traces[i], "status": "pending", "error": None,
                "wall_time": None, "ticks_run": None, "episodes": None,
-               "started": None, "finished": None, "reused": False}
+               "started": None, "finished": None, "attempts": None, "reused": False}
+        # finished: the last summary lists the run complete (its row is written, atomically,
+        # after the trace was renamed into place) and the trace is closed complete, from the
+        # same system and seed. A trace renamed just before the sweep was killed, without its
+        # row, is run again; so is any trace not closed complete.
+        prev = previous.get(r["name"], {})
         info = None
-        if (out / rec["trace"]).is_file():
+        if prev.get("status") == "complete" and (out / rec["trace"]).is_file():
             info = _finished(out / rec["trace"], r["seed"], expected_yaml(r))
         if info is not None:
-            prev = previous.get(r["name"], {})
             rec.update(status="complete", ticks_run=info["ticks_run"],
                        episodes=info["episodes"], wall_time=prev.get("wall_time"),
-                       started=prev.get("started"), finished=prev.get("finished"), reused=True)
+                       started=prev.get("started"), finished=prev.get("finished"),
+                       attempts=prev.get("attempts"), reused=True)
         else:
             todo.append(i)
         records.append(rec)
@@ -220,7 +257,7 @@ def sweep(path: str | Path, seeds: str | int | Iterable[int],
         "scheduler": scheduler,
         "workers": None if scheduler else (workers or default_workers()),
         "runs_total": len(runs), "submitted": len(todo), "reused": len(runs) - len(todo),
-        "complete": 0, "failed": 0, "pending": 0,
+        "complete": 0, "failed": 0, "pending": 0, "retried": 0,
         "started": started, "finished": None, "wall_time": None,
         "runs": records,
     }
@@ -228,7 +265,8 @@ def sweep(path: str | Path, seeds: str | int | Iterable[int],
     def save(final: bool = False) -> None:
         counts = Counter(r["status"] for r in records)
         summary.update(complete=counts["complete"], failed=counts["failed"],
-                       pending=counts["pending"])
+                       pending=counts["pending"],
+                       retried=sum((r["attempts"] or 1) > 1 for r in records))
         if final:
             summary.update(finished=_now(), wall_time=round(time.perf_counter() - t0, 3))
         write_json(out / SUMMARY, summary, indent=2)
@@ -243,14 +281,15 @@ def sweep(path: str | Path, seeds: str | int | Iterable[int],
     def record(outcome: Outcome) -> None:
         rec = records[by_name[outcome.job.name]]
         if outcome.ok:
-            rec.update(outcome.value)
-        else:  # run_one reports a failing run itself: here its worker died (killed, memory)
-            rec.update(status="failed", error=f"worker: {outcome.error}", finished=_now(),
-                       trace=None)
+            rec.update(outcome.value, attempts=outcome.attempts)
+        else:  # run_one reports a failing run itself: here its workers died, or run_one raised
+            rec.update(status="failed", error=outcome.error, finished=_now(), trace=None,
+                       attempts=outcome.attempts)
         save()
 
     run_jobs(jobs, workers=summary["workers"], scheduler=scheduler,
              done=lambda job: records[by_name[job.name]]["reused"], on_result=record,
              progress=progress, desc=spec0.name, unit="run")
+    _remove_leftovers(out, traces)  # of attempts whose worker died
     save(final=True)
     return summary
