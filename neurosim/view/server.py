@@ -50,6 +50,10 @@ class _Client:
         self.dropped = 0
         self.lock = asyncio.Lock()  # one send at a time
 
+    def dropped_by(self, latest: int) -> int:
+        """Return the snapshots it skipped, up to snapshot ``latest`` (a stalled send counts)."""
+        return self.dropped + max(0, latest - self.seq - 1) if self.seq else self.dropped
+
 
 def make_app(session: Session, token: str, hosts: Collection[str] | None = None,
              static: Path = STATIC) -> Starlette:
@@ -131,6 +135,11 @@ def make_app(session: Session, token: str, hosts: Collection[str] | None = None,
     return app
 
 
+def _dropped(client: _Client, session: Session) -> int:
+    snap = session.latest
+    return client.dropped_by(snap.seq if snap is not None else 0)
+
+
 async def _send(ws: WebSocket, client: _Client, text: str | None = None,
                 data: bytes | None = None) -> None:
     async with client.lock:
@@ -148,7 +157,7 @@ async def _read_loop(ws: WebSocket, client: _Client, session: Session) -> None:
         reply = await _answer(message, client, session)
         await _send(ws, client, json.dumps(reply))
         status = session.status()
-        status["frames_dropped"] = client.dropped
+        status["frames_dropped"] = _dropped(client, session)
         await _send(ws, client, json.dumps(status))
 
 
@@ -211,5 +220,5 @@ async def _frames(ws: WebSocket, client: _Client, session: Session) -> None:
         if now - last_status >= STATUS_EVERY:
             last_status = now
             status = session.status()
-            status["frames_dropped"] = client.dropped
+            status["frames_dropped"] = _dropped(client, session)
             await _send(ws, client, json.dumps(status))
