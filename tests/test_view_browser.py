@@ -26,6 +26,8 @@ from urllib.parse import parse_qs, urlsplit
 
 import pytest
 
+from neurosim.trace import Trace
+
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 if not Path(CHROMIUM).exists():
     pytest.skip("chromium is not installed (apt-get install chromium)", allow_module_level=True)
@@ -253,27 +255,42 @@ def test_screenshot(live: tuple[Server, Any], tmp_path: Path) -> None:
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 20_000
 
 
-@pytest.fixture(scope="module")
-def trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("replay") / "synthant.h5"
-    subprocess.run([sys.executable, "-m", "neurosim", "run", SYSTEM, "--ticks", "120", "-o",
-                    str(out), "--quiet"], cwd=ROOT, check=True, timeout=240)
-    return out
+def test_record_from_the_page_then_replay_it(live: tuple[Server, Any], browser: Any,
+                                             tmp_path: Path) -> None:
+    server, page = live
+    start = pause(server, page)
+    out = tmp_path / "from-the-page.h5"
+    page.fill("#record-path", str(out))
+    page.click("#btn-record")
+    page.wait_for_selector("#btn-record.active")
+    assert page.text_content("#record-state") == f"recording to {out}"
+    assert server.status()["recording"] == str(out)
+    page.fill("#step-n", "40")
+    page.click("#btn-step-n")
+    until(lambda: server.status()["tick"] == start + 40, what=f"tick {start + 40}")
+    page.click("#btn-record")
+    page.wait_for_selector("#btn-record:not(.active)")
+    assert page.text_content("#record-state") == f"written: {out}"
+    assert server.status()["recording"] is None
 
+    with Trace(out) as tr:
+        assert len(tr.ticks) == 40 and int(tr.ticks[-1]) == start + 39
 
-def test_replay_seeks_a_trace(browser: Any, trace: Path) -> None:
-    server = Server(str(trace))
+    # the same page over the trace: seek instead of parameters, clamps and recording
+    replay = Server(str(out))
     try:
-        page = open_page(browser, server)
-        assert page.text_content("#mode") == "replay"
-        assert page.locator("#params-panel").is_hidden()
-        assert page.locator("#seek").is_visible()
-        page.eval_on_selector(
-            "#seek", "s => { s.value = 60; s.dispatchEvent(new Event('change')); }")
-        until(lambda: abs(server.status()["tick"] - 60) <= 1, what="the seek")
-        canvas = page.locator(".arena canvas")
+        rpage = open_page(browser, replay)
+        assert rpage.text_content("#mode") == "replay"
+        for part in ("#params-panel", "#clamps-panel", "#recording", "#btn-reset"):
+            assert rpage.locator(part).is_hidden(), part
+        assert rpage.locator("#seek").is_visible()
+        target = start + 20
+        rpage.eval_on_selector(
+            "#seek", "(s, t) => { s.value = t; s.dispatchEvent(new Event('change')); }", target)
+        until(lambda: abs(replay.status()["tick"] - target) <= 1, what="the seek")
+        canvas = rpage.locator(".arena canvas")
         until(lambda: canvas.get_attribute("data-tick") not in (None, "-1"), what="a frame drawn")
-        assert not page.errors, page.errors
-        page.close()
+        assert not rpage.errors, rpage.errors
+        rpage.close()
     finally:
-        server.stop()
+        replay.stop()

@@ -72,7 +72,7 @@ export class ArenaPanel {
     ctx.fillStyle = "#fcfcfa";
     ctx.fillRect(X(0), Y(H), k * W, k * H);
 
-    const feeder = s.feeder?.xy;
+    const feeder = s.odour?.source ?? s.feeder?.xy;
     const sigma = s.odour?.sigma;
     if (feeder && sigma > 0) {
       // C(x) = exp(-d^2 / 2 sigma^2): a gradient out to 3 sigma, and a ring at 1 sigma

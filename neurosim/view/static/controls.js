@@ -72,7 +72,9 @@ export class Controls {
       const path = $("record-path").value.trim();
       if (!this.recording && path) cmd.path = path;
       const reply = await send(cmd);
-      if (reply?.ok && reply.path) $("record-state").textContent = reply.path;
+      if (reply?.ok) {
+        $("record-state").textContent = cmd.on ? `recording to ${reply.path}` : `written: ${reply.path}`;
+      }
     };
     const seek = $("seek");
     seek.max = Math.max(0, (system.ticks || 1) - 1);
@@ -110,14 +112,19 @@ export class Controls {
     this.recording = st.recording || null;
     $("btn-record").textContent = this.recording ? "■ Stop recording" : "● Record";
     $("btn-record").classList.toggle("active", !!this.recording);
+    // a recording the server closed (a reset, the run's end) leaves its path shown as written
     if (this.recording) $("record-state").textContent = `recording to ${this.recording}`;
     else if ($("record-state").textContent.startsWith("recording to ")) {
       $("record-state").textContent = $("record-state").textContent.replace("recording to", "written:");
     }
     if (this.system.mode === "replay" && !this.seeking) {
       $("seek").value = st.tick;
-      $("seek-label").textContent = `${st.tick} / ${$("seek").max}`;
+      $("seek-label").textContent = st.rows == null ? `${st.tick} / ${$("seek").max}`
+        : `row ${st.row + 1} of ${st.rows}`;
     }
+    if (st.error && st.error !== this.error) showMessage(`the run stopped: ${st.error}`);
+    this.error = st.error || null;
+    if (st.error) running.textContent = "failed";
     this.clamps(st.clamps || []);
   }
 

@@ -33,6 +33,8 @@ async function main() {
   const panels = new Map();
   for (const p of system.panels || []) panels.set(p.name, makePanel($("panels"), p));
 
+  let refreshParams = null;
+  let version;
   const subscribe = () => {
     const fields = [...new Set([...cards.values()].map((c) => c.field))];
     command(conn, { cmd: "subscribe", fields });
@@ -47,7 +49,15 @@ async function main() {
       $("connection").textContent = ev.code === 1008 ? "refused" : "disconnected";
       $("connection").className = "badge off";
     },
-    onStatus: (st) => controls.status(st),
+    onStatus: (st) => {
+      controls.status(st);
+      // a rebuild (a change from this page or another) changed /api/system: show its values
+      if (refreshParams && st.version !== version) {
+        if (version !== undefined) api("/api/system").then((sys) => refreshParams(sys.parameters))
+          .catch((err) => showMessage(err.message));
+        version = st.version;
+      }
+    },
     onError: (msg) => showMessage(msg),
     onFrame: (frame) => {
       // time plots need every frame's sample; drawing waits for the next animation frame
@@ -81,7 +91,7 @@ async function main() {
     dirty = true;
   });
 
-  if (live) buildParams(conn, system);
+  refreshParams = live ? buildParams(conn, system) : null;
 
   const draw = () => {
     if (dirty) {

@@ -15,6 +15,7 @@ function shortName(p) {
   return at < 0 ? p.path : p.path.slice(at + SHORT[p.kind].length);
 }
 
+/** A parameter's row; `row.refresh(value)` shows a value the server now holds. */
 function parameterRow(conn, p) {
   const row = document.createElement("div");
   row.className = "param";
@@ -54,15 +55,25 @@ function parameterRow(conn, p) {
     }
   };
   row.append(label, input);
+  row.refresh = (value) => {
+    current = value;
+    if (document.activeElement !== input) input.value = value;
+  };
   return row;
 }
 
-/** One folding section per owner (group, connection or module), in the order listed. */
+/**
+ * One folding section per owner (group, connection or module), in the order listed. Returns
+ * `refresh(parameters)`, which shows the values of a newer /api/system (another page's change).
+ */
 export function buildParams(conn, system) {
   const owners = new Map();
+  const byPath = new Map();
   for (const p of system.parameters || []) {
     if (!owners.has(p.owner)) owners.set(p.owner, { kind: p.kind, rows: [] });
-    owners.get(p.owner).rows.push(parameterRow(conn, p));
+    const row = parameterRow(conn, p);
+    byPath.set(p.path, row);
+    owners.get(p.owner).rows.push(row);
   }
   const sections = [];
   for (const [owner, { kind, rows }] of owners) {
@@ -105,5 +116,8 @@ export function buildParams(conn, system) {
     } catch (err) {
       showMessage(`export YAML: ${err.message}`);
     }
+  };
+  return (parameters) => {
+    for (const p of parameters) byPath.get(p.path)?.refresh(p.value);
   };
 }
