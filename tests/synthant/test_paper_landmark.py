@@ -113,7 +113,8 @@ def test_quick_reproduction_writes_results_and_figures(root, tmp_path):
     assert res["errors"] == []
     names = {"a": {"a1", "a2", "a3", "a4", "a5", "a6"}, "b": {"b1", "b2"},
              "c": {"c1", "c2", "c3", "c4", "c5", "c6t", "c7"}}
-    rows = (out / "results.md").read_text().splitlines()[2:]  # below the table's header
+    # the criteria table: below its header, up to the blank line before the failing seeds
+    rows = (out / "results.md").read_text().split("\n\n")[0].splitlines()[2:]
     verdicts = {r.split("|")[1].strip(): r.split("|")[-2].strip() for r in rows}
     for exp, want in names.items():
         crit = res["experiments"][exp]["criteria"]
