@@ -246,12 +246,18 @@ def test_screenshot(live: tuple[Server, Any], tmp_path: Path) -> None:
     for group in ("hda_global", "motor"):
         if not page.locator(f'.card[data-group="{group}"]').count():
             page.click(f'#diagram g.group[data-group="{group}"]')
+    # 300 ticks/s: a frame every ~10 ticks, so the drawn path follows the robot's turns
+    page.fill("#speed", "300")
+    page.press("#speed", "Enter")
+    until(lambda: server.status()["speed"]["ticks_per_s"] == 300, what="speed 300")
+    start = int(server.status()["tick"])
     page.click("#btn-run")
-    until(lambda: server.status()["tick"] > 300, timeout=60, what="300 ticks")
-    pause(server, page)
-    page.wait_for_timeout(300)  # the last frame drawn
+    until(lambda: server.status()["tick"] > start + 1200, timeout=60, what="1200 ticks")
     out = Path(os.environ.get("NEUROSIM_VIEW_SCREENSHOT", tmp_path / "view.png"))
     page.screenshot(path=str(out), full_page=False)
+    pause(server, page)
+    page.fill("#speed", "0")
+    page.press("#speed", "Enter")
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 20_000
 
 

@@ -102,7 +102,7 @@ export class Controls {
     const speed = $("speed");
     if (st.speed && document.activeElement !== speed) {
       const tps = st.speed.ticks_per_s;
-      speed.value = $("speed-unit").value === "realtime" ? +(tps * this.system.dt).toPrecision(3) : tps;
+      speed.value = +($("speed-unit").value === "realtime" ? tps * this.system.dt : tps).toPrecision(4);
     }
     const outcomes = st.outcomes || [];
     if (outcomes.length !== this.outcomesShown) {
