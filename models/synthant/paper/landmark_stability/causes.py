@@ -149,12 +149,13 @@ def landmark_cause(m: dict[str, Any], events: list[dict[str, Any]], d_thr: float
         if len(up) >= 2:
             return cause(SEVERAL, f"{run}: {len(up)} confirmations, r {r0:.2f} -> {r1:.2f}, "
                          f"r = {r:.2f} at the end")
-        first = evs[0]
-        if first is up[0]:
-            return cause(REPLACED, f"{run}: d = {first['payload']['d']:.3f}, r {r0:.2f} -> "
+        opening = evs[0]  # the run's first meeting
+        if opening is up[0]:
+            return cause(REPLACED, f"{run}: d = {opening['payload']['d']:.3f}, r {r0:.2f} -> "
                          f"{r1:.2f}, r = {r:.2f} at the end")
-        d0 = first["payload"].get("d")
-        at = "missing" if first["kind"] == "missing" else f"d = {d0:.3f}" if d0 else "new"
+        d0 = opening["payload"].get("d")
+        at = ("missing" if opening["kind"] == "missing"
+              else "new" if d0 is None else f"d = {d0:.3f}")
         return cause(SAME_RUN, f"{run}: first meeting {at}, then confirmed, r {r0:.2f} -> "
                      f"{r1:.2f}, r = {r:.2f} at the end")
     bad = [e for e in mine if e["kind"] == "missing" or (
