@@ -15,7 +15,7 @@ imported rather than the installed tree's): the file must reproduce the commit i
 not a working tree with someone's unfinished change.
 
 The recipe: experiment (a), ``systems/experiments/landmark_stability.yaml`` (the whole ant with
-the contextual layer), cut to three runs with the feeder 1.2 m from the nest, seed 4, and the
+the contextual layer), cut to three runs with the feeder 1.2 m from the nest, seed 2, and the
 landmarks displaced from run 2 on: run 1 explores with an empty memory; runs 2 and 3 are
 guided by the stored vector and the memory, meet displaced landmarks (violations of eq. 12, a
 missing landmark) and search (about 900 ticks, 3 s). ``tests/synthant/test_golden.py`` checks
@@ -40,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "data" / "golden_synthant.npz"
 SYSTEM = "systems/experiments/landmark_stability.yaml"
 OVERRIDES = (
-    "seed=4",
+    "seed=2",
     "episodes.count=3",
     "episodes.first_timeout=9000",
     "episodes.timeout=4000",
