@@ -15,11 +15,13 @@ import sys
 import threading
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import dask
 import h5py
 import pytest
 
+from neurosim.errors import NeurosimError
 from neurosim.modules import Module, Port
 from neurosim.sweep import Job, run_jobs, run_one, sweep
 from neurosim.types.base import Params
@@ -281,7 +283,8 @@ def test_run_that_exits_or_crashes_its_worker_is_reported_and_the_others_finish(
 @pytest.fixture
 def dask_cluster(tmp_path):
     """A ``dask scheduler`` and a ``dask worker`` (two nanny'd processes, one thread each) on
-    127.0.0.1, free ports; yields the scheduler's address; both ended even on failure."""
+    127.0.0.1, free ports; yields ``address`` and the ``scheduler`` process; both are ended
+    even on failure."""
     info = tmp_path / "scheduler.json"
     env = dict(os.environ, OMP_NUM_THREADS="1", NUMBA_NUM_THREADS="1")
     common = {"start_new_session": True, "env": env, "cwd": tmp_path,
@@ -298,7 +301,7 @@ def dask_cluster(tmp_path):
             **common))
         with distributed.Client(address, timeout=30) as client:
             client.wait_for_workers(2, timeout=WAIT)
-        yield address
+        yield SimpleNamespace(address=address, scheduler=procs[0])
     finally:
         for proc in procs:
             end_group(proc)
@@ -311,33 +314,94 @@ def _json(path):
         return None
 
 
+def in_progress_on(client, out):
+    """A worker whose run has opened its file: ``(worker address, run name)``, else None."""
+    for address, keys in client.processing().items():
+        for key in keys:
+            name = str(key).rsplit("-", 1)[0]
+            if list(out.glob(f"{name}.h5.*.part")):
+                return address, name
+    return None
+
+
+def in_thread(fn, *args, **kwargs):
+    """Start ``fn`` in a daemon thread; return the thread and the dict its result goes to."""
+    result = {}
+
+    def target():
+        try:
+            result["value"] = fn(*args, **kwargs)
+        except Exception as exc:  # for the test to look at
+            result["error"] = exc
+
+    thread = threading.Thread(target=target, daemon=True)
+    thread.start()
+    return thread, result
+
+
 def test_external_scheduler_runs_a_sweep_and_survives_a_killed_worker(
         system, tmp_path, dask_cluster):
     out = tmp_path / "out"
-    result = {}
-    thread = threading.Thread(target=lambda: result.update(summary=sweep(
-        system, "0:3", [LONG], out, scheduler=dask_cluster)), daemon=True)
-    with distributed.Client(dask_cluster, timeout=30, set_as_default=False) as client:
-        thread.start()
+    with distributed.Client(dask_cluster.address, timeout=30, set_as_default=False) as client:
         pids = client.run(os.getpid)  # worker address -> pid
-
-        def running():  # a worker whose run has opened its file: (its address, the run)
-            for address, keys in client.processing().items():
-                for key in keys:
-                    name = str(key).rsplit("-", 1)[0]
-                    if list(out.glob(f"{name}.h5.*.part")):
-                        return address, name
-            return None
-
-        address, name = wait_for("a run in progress on the cluster", running)
+        thread, result = in_thread(sweep, system, "0:3", [LONG], out,
+                                   scheduler=dask_cluster.address)
+        address, name = wait_for("a run in progress on the cluster",
+                                 lambda: in_progress_on(client, out))
         os.kill(pids[address], signal.SIGKILL)
         thread.join(WAIT)
     assert not thread.is_alive(), "the sweep did not end"
-    summary = result["summary"]
-    assert summary["scheduler"] == dask_cluster and summary["workers"] is None
+    summary = result["value"]
+    assert summary["scheduler"] == dask_cluster.address and summary["workers"] is None
     assert (summary["complete"], summary["failed"], summary["retried"]) == (3, 0, 1)
     assert {r["name"]: r["attempts"] for r in summary["runs"]} == {
         f"seed{s:04d}": 2 if f"seed{s:04d}" == name else 1 for s in range(3)}
     for r in summary["runs"]:
         assert status_of(out / r["trace"]) == ("complete", 300000)
     assert not list(out.glob("*.part"))
+
+
+@pytest.mark.slow
+def test_lost_scheduler_ends_the_sweep_with_a_message(system, tmp_path, dask_cluster):
+    # the client gives up reconnecting after dask's connect timeout; the sweep must say so
+    out = tmp_path / "out"
+    with distributed.Client(dask_cluster.address, timeout=30, set_as_default=False) as client:
+        thread, result = in_thread(sweep, system, "0:3", [LONG], out,
+                                   scheduler=dask_cluster.address)
+        wait_for("a run in progress on the cluster", lambda: in_progress_on(client, out))
+    end_group(dask_cluster.scheduler)
+    thread.join(WAIT)
+    assert not thread.is_alive(), "the sweep did not end"
+    error = result["error"]
+    assert isinstance(error, NeurosimError), repr(error)
+    assert str(error).startswith(f"lost the dask scheduler {dask_cluster.address}")
+    assert "run the same command again to resume" in str(error)
+    assert summary_of(out)["pending"] >= 1
+
+
+@pytest.mark.slow
+def test_killed_sweep_restarted_while_its_runs_go_on_in_the_cluster(
+        system, tmp_path, dask_cluster):
+    # the external cluster goes on with the killed sweep's runs; the rerun runs them too
+    out = tmp_path / "out"
+    command = [NEUROSIM, "sweep", str(system), "--seeds", "0:3", "--set", LONG,
+               "--scheduler", dask_cluster.address, "-o", str(out)]
+    proc = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        wait_for("a run in progress", lambda: attempts_in_progress(out))
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=WAIT)
+    finally:
+        end_group(proc)
+    again = subprocess.run(command, capture_output=True, text=True, timeout=WAIT)
+    assert again.returncode == 0, again.stderr
+    summary = summary_of(out)
+    assert (summary["complete"], summary["failed"]) == (3, 0)
+    with distributed.Client(dask_cluster.address, timeout=30, set_as_default=False) as client:
+        wait_for("the killed sweep's runs to end", lambda: not any(
+            client.processing().values()))
+        time.sleep(0.5)  # a released task's last lines (its rename) after the worker's report
+    for r in summary["runs"]:  # whichever attempt renamed its file last, the trace is whole
+        assert status_of(out / r["trace"]) == ("complete", 300000)
+    assert not list(out.glob("*.part"))  # the orphans' files were removed by the rerun

@@ -232,6 +232,12 @@ def _killed_message(exc: Any) -> str:
             f"{exc.last_worker.address}")
 
 
+def _lost(address: str, why: object) -> NeurosimError:
+    """Return the error of a driver that lost its scheduler (killed, network down)."""
+    return NeurosimError(f"lost the dask scheduler {address} ({why}); the jobs not finished "
+                         "were not done: run the same command again to resume")
+
+
 def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
                 finish: Callable[[Outcome], None]) -> None:
     """Run ``todo`` on a local cluster of ``workers`` (or ``scheduler``); finish each.
@@ -245,7 +251,9 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
     that join an existing cluster get jobs.
 
     A job's attempts are read from the scheduler (its count of workers that died running the
-    task) while its future is held, one round trip per job.
+    task) while its future is held, one round trip per job. When the scheduler is lost (the
+    client gives up reconnecting after dask's ``distributed.comm.timeouts.connect``, cancelling
+    the futures), this raises a NeurosimError saying so instead of a connection error.
     """
     require_distributed()
     from distributed import Client, KilledWorker, LocalCluster, as_completed
@@ -258,18 +266,27 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
     queue = deque(todo)
     with _one_thread_per_worker():
         try:
-            if scheduler is None:
+            address = scheduler
+            if address is None:
                 # no dashboard; the scheduler's HTTP endpoints on a free port (its default,
                 # 8787, may be another cluster's: dask then warns on stderr)
                 cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
                                        processes=True, dashboard_address=None,
                                        scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
+                address = cluster.scheduler_address
             try:
-                client = Client(scheduler if scheduler is not None else cluster, timeout=15)
+                client = Client(address, timeout=15)
             except OSError as exc:
                 raise ConfigError(f"cannot connect to the dask scheduler {scheduler}: "
                                   f"{exc}") from None
             running = as_completed(loop=client.loop)
+
+            def ask(call: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+                # a call to the scheduler: an OSError here is the connection lost for good
+                try:
+                    return call(*args, **kwargs)
+                except OSError as exc:
+                    raise _lost(address, exc) from None
 
             def deaths(dask_scheduler: Any, key: str) -> int:
                 # runs on the scheduler: a local function is pickled by value, so an external
@@ -278,11 +295,11 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
                 return 0 if task is None else int(task.suspicious)
 
             def attempts(fut: Any) -> int:
-                return 1 + int(client.run_on_scheduler(deaths, key=fut.key))
+                return 1 + int(ask(client.run_on_scheduler, deaths, key=fut.key))
 
             def hand_out() -> None:
                 # at least one job in flight: it waits for a worker to join an empty cluster
-                threads = max(1, sum(client.nthreads().values()))
+                threads = max(1, sum(ask(client.nthreads).values()))
                 while queue and len(futures) < threads:
                     job = queue.popleft()
                     fut = client.submit(job.fn, *job.args, pure=False,
@@ -292,6 +309,8 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
 
             hand_out()
             for fut in running:
+                if fut.cancelled():  # by the client itself, when it lost the scheduler
+                    raise _lost(address, f"the client cancelled {fut.key}")
                 job = futures.pop(fut)
                 hand_out()  # the freed thread starts its next job before this result is read
                 try:
@@ -306,7 +325,7 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
                 fut.release()
         finally:
             if client is not None:
-                if futures:  # interrupted: the unfinished jobs are not done (resumable)
+                if futures and client.status == "running":  # interrupted: not done (resumable)
                     client.cancel(list(futures))
                 client.close()
             if cluster is not None:
