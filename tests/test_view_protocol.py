@@ -479,13 +479,14 @@ def test_synthant_live_run_equals_run_with_the_arena_panel(tmp_path: Path) -> No
     assert_same_trace(ref, live)
 
 
-def test_view_command_serves_until_ctrl_c(tmp_path: Path) -> None:
+def test_view_command_serves_until_ctrl_c(tmp_path: Path, capsys: pytest.CaptureFixture[str]
+                                          ) -> None:
     httpx = pytest.importorskip("httpx")
     bad = tmp_path / "bad.yaml"
     bad.write_text("neurosim: 1\nprocesses:\n  p:\n    groups:\n      g: {shape: -1}\n")
-    r = subprocess.run([sys.executable, "-m", "neurosim", "view", str(bad), "--no-browser",
-                        "--port", "0"], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2 and f"{bad}:5:" in r.stderr and r.stdout == ""
+    assert main(["view", str(bad), "--no-browser", "--port", "0"]) == 2  # before serving
+    err = capsys.readouterr()
+    assert f"{bad}:5:" in err.err and err.out == ""
     proc = subprocess.Popen([sys.executable, "-m", "neurosim", "view", RING, "--no-browser",
                              "--port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
