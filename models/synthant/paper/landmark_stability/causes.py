@@ -223,12 +223,15 @@ def _errors(m: dict[str, Any], k: str) -> str:
             f"{100 * d:.0f} % (tolerance {100 * DIST_TOL:g})")
 
 
-def _dominance(m: dict[str, Any]) -> str:
+def _dominance(m: dict[str, Any], unstored: frozenset[int]) -> str:
     """Why L10's component is not the largest of readout C."""
     own = _component(m, STABLE)
     if own is None:
         t_ret = next(r["t_ret"] for r in m["readouts"]["C"]["table"] if r["id"] == STABLE)
-        seen = "never met" if _first_run(m, STABLE) is None else f"last met in run {t_ret:g}"
+        first = _first_run(m, STABLE)
+        seen = "never met" if first is None else f"first met in run {first}" + (
+            ", which stored no sequence at its goal" if first in unstored else "") + (
+            f", last met in run {t_ret:g}" if t_ret is not None else "")
         return cause(NO_L10, f"no goal vector through L10 ({seen}), dominant "
                      f"{m['readouts']['C'].get('dominant')}")
     dom = _component(m, m["readouts"]["C"].get("dominant"))
@@ -291,13 +294,13 @@ def explain(m: dict[str, Any], events: list[dict[str, Any]], d_thr: float,
         elif name == "a3":
             dom = _component(m, m["readouts"]["C"].get("dominant"))
             if _component(m, STABLE) is None:
-                out[name] = f"{_dominance(m)}, {_errors(m, 'C')}"
+                out[name] = f"{_dominance(m, unstored)}, {_errors(m, 'C')}"
             elif dom is not None and dom["id"] != STABLE:
                 out[name] = cause(OTHER_DOMINANT, f"{_describe(dom)}, {_errors(m, 'C')}")
             else:
                 out[name] = cause(MODE_OFF, _errors(m, "C"))
         elif name == "a3_dominant":
-            out[name] = _dominance(m)
+            out[name] = _dominance(m, unstored)
         elif name == "a4":
             a = m["readouts"]["A"]
             out[name] = (cause(MULTIMODAL, f"{a.get('modes')} modes, {_errors(m, 'A')}")
