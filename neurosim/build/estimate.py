@@ -19,7 +19,8 @@ connections and groups, both backends):
   only, as connections are built one after another;
 * recording: two blocks of at least 4 MiB of rows (the recorder's double buffer).
 
-:func:`check_fits` refuses a spec whose estimate exceeds the memory the machine has available
+:func:`check_fits` refuses a schedule cycle longer than :data:`CYCLE_LIMIT` ticks, and a spec
+whose estimate exceeds the memory the machine has available
 (``MemAvailable`` of ``/proc/meminfo``, and the cgroup's limit where there is one), or the
 ``NEUROSIM_MEMORY_LIMIT`` environment variable (bytes, or with a K, M, G or T suffix).
 """
@@ -33,12 +34,15 @@ from pathlib import Path
 
 from ..errors import BuildError, ConfigError, Location
 from ..spec.schema import ConnectionSpec, SystemSpec
-from .layout import topology_of
+from .layout import schedule_cycle, topology_of
 
-__all__ = ["LIMIT_ENV", "Estimate", "available_memory", "check_fits", "estimate", "format_bytes"]
+__all__ = ["CYCLE_LIMIT", "LIMIT_ENV", "Estimate", "available_memory", "check_fits", "estimate",
+           "format_bytes"]
 
 #: The environment variable that overrides the memory a build may use.
 LIMIT_ENV = "NEUROSIM_MEMORY_LIMIT"
+#: Longest schedule cycle in ticks (see :func:`_check_cycle`).
+CYCLE_LIMIT = 10_000
 
 _WORD = 8
 _SYNAPSE_WORDS = 11
@@ -59,17 +63,25 @@ class Estimate:
         Synapses per connection (an upper bound where the arborization meets a group's edge
         or a probability thins it); a connection whose pattern cannot count is left out.
     parts : dict of (str, str) to int
-        Bytes per ``("group" | "connection" | "rings" | "recording", name)``.
+        Bytes kept per ``("group" | "connection" | "rings" | "recording", name)``.
+    expansion : dict of str to int
+        Bytes of each connection's expansion while it is built (one at a time).
     """
 
     cells: dict[str, int] = field(default_factory=dict)
     synapses: dict[str, int] = field(default_factory=dict)
     parts: dict[tuple[str, str], int] = field(default_factory=dict)
+    expansion: dict[str, int] = field(default_factory=dict)
 
     @property
     def total(self) -> int:
-        """Bytes of the whole build."""
-        return sum(self.parts.values())
+        """Bytes of the whole build: what it keeps and its largest expansion."""
+        return sum(self.parts.values()) + max(self.expansion.values(), default=0)
+
+    def needs(self, kind: str, name: str) -> int:
+        """Bytes one group or connection needs (a connection: with its expansion)."""
+        return self.parts[(kind, name)] + (self.expansion.get(name, 0) if kind == "connection"
+                                           else 0)
 
 
 def format_bytes(n: float) -> str:
@@ -81,8 +93,17 @@ def format_bytes(n: float) -> str:
     raise AssertionError("unreachable")
 
 
+def _count(n: int) -> str:
+    """Return ``n`` with thousands separators, or as ``1.23e45`` from 10¹⁵ on."""
+    if n < 10**15:
+        return f"{n:,}"
+    digits = str(n)  # an int: a file's sizes may be far beyond a float's range
+    return f"{digits[0]}.{digits[1:3]}e{len(digits) - 1}"
+
+
 def _gib(n: int) -> str:
-    return f"{n / (1 << 30):,.1f} GiB"
+    gib = n >> 30
+    return f"{_count(gib)} GiB" if gib >= 10**9 else f"{n / (1 << 30):,.1f} GiB"
 
 
 def _synapses(spec: SystemSpec, c: ConnectionSpec, topo: dict) -> tuple[int, int] | None:
@@ -97,8 +118,9 @@ def _synapses(spec: SystemSpec, c: ConnectionSpec, topo: dict) -> tuple[int, int
         return None
     home = tgt if arb.params.direction == "PF" else src
     per_pair = int(arb.cls.most_cells(arb.params, home, pat.cls.integral))
-    kept = min(per_pair, home.size) * arb.cls.kept(arb.params)
-    return int(pairs * kept), pairs * per_pair
+    share = arb.cls.kept(arb.params)
+    n = pairs * min(per_pair, home.size)  # ints: the counts may be far beyond a float's range
+    return (n if share >= 1.0 else n * round(share * 1000) // 1000), pairs * per_pair
 
 
 def _delay_bound(c: ConnectionSpec) -> int:
@@ -117,12 +139,14 @@ def estimate(spec: SystemSpec) -> Estimate:
     groups = spec.groups()
     topo = {}
     for name, g in groups.items():
-        topo[name] = topology_of(g)  # a rectangle lists no cells; a sparse one its own points
+        try:  # a rectangle lists no cells; a sparse one its own points
+            topo[name] = topology_of(g)
+        except BuildError as exc:
+            raise BuildError(exc.message, *spec.at(g._path + ("topology",))) from None
         est.cells[name] = topo[name].size
         words = len(g.neuron_type.cls.all_states()) + 2
         est.parts[("group", name)] = est.cells[name] * words * _WORD
     depth = 1
-    largest_expansion = 0
     for c in spec.connections:
         if c.source not in topo or c.target not in topo:
             continue
@@ -133,11 +157,10 @@ def estimate(spec: SystemSpec) -> Estimate:
         est.synapses[c.name] = n
         words = _SYNAPSE_WORDS + len(c.component("synapse").cls.states)
         est.parts[("connection", c.name)] = n * words * _WORD
-        largest_expansion = max(largest_expansion, candidates * _CANDIDATE_BYTES)
+        est.expansion[c.name] = candidates * _CANDIDATE_BYTES
         if n:
             depth = max(depth, _delay_bound(c) + 1)
     est.parts[("rings", "")] = 3 * depth * sum(est.cells.values()) * _WORD
-    est.parts[("expansion", "")] = largest_expansion
     row = 0
     for name, states in spec.record.groups.items():
         row += est.cells.get(name, 0) * (1 if isinstance(states, str) else len(states))
@@ -187,20 +210,38 @@ def check_fits(spec: SystemSpec, est: Estimate) -> None:
         At the YAML place of the largest group or connection, naming it, its count and both
         estimates in GiB, and how to change the limit.
     """
+    _check_cycle(spec)
     limit, source = available_memory()
     if limit is None or est.total <= limit:
         return
-    parts = {k: v for k, v in est.parts.items() if k[0] in ("group", "connection")}
-    kind, name = max(parts, key=lambda k: parts[k]) if parts else ("group", "")
+    parts = [k for k in est.parts if k[0] in ("group", "connection")]
+    kind, name = max(parts, key=lambda k: est.needs(*k)) if parts else ("group", "")
     if kind == "group":
         g = spec.groups()[name]
-        what = f"group '{name}' of {est.cells[name]:,} cells"
+        what = f"group '{name}' of {_count(est.cells[name])} cells"
         path = g._path + ("shape",)
     else:
         c = next(c for c in spec.connections if c.name == name)
-        what = f"connection '{name}' of {est.synapses[name]:,} synapses"
+        what = f"connection '{name}' of {_count(est.synapses[name])} synapses"
         path = c._path
     raise BuildError(
-        f"{what} needs ~{_gib(est.parts[(kind, name)])}; the system needs ~{_gib(est.total)} "
+        f"{what} needs ~{_gib(est.needs(kind, name))}; the system needs ~{_gib(est.total)} "
         f"in all, more than the {_gib(limit)} of {source} (set {LIMIT_ENV} to change the "
         "limit)", *spec.at(path))
+
+
+def _check_cycle(spec: SystemSpec) -> None:
+    """Refuse a schedule cycle (the lcm of the processes' ``every``) beyond :data:`CYCLE_LIMIT`.
+
+    The schedule lists and checks the operations of every tick of the cycle (about 2 ms per
+    tick), so ``every: 10000000`` or a few large primes would build for hours.
+    """
+    cycle = schedule_cycle(spec)
+    if cycle <= CYCLE_LIMIT:
+        return
+    name = max(spec.processes, key=lambda p: spec.processes[p].every)
+    everies = ", ".join(_count(p.every) for p in spec.processes.values())
+    raise BuildError(f"the processes' every ({everies}) give a schedule cycle of {_count(cycle)} "
+                     f"ticks; "
+                     f"at most {CYCLE_LIMIT:,} (the schedule is built for each tick of the cycle)",
+                     *spec.at(("processes", name, "every")))

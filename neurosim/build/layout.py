@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import BuildError
 from ..seeding import stream
 from ..spec.schema import Component, GroupSpec, SystemSpec
-from ..types.topology import Topology
+from ..types.topology import MAX_SITE, Topology
 
 INPUT_STATES = ("exc_in", "inh_in", "mod_in")
 Layout = tuple[tuple[str, str, int, int], ...]
@@ -77,7 +77,12 @@ def topology_of(g: GroupSpec) -> Topology:
     """Return the lattice of a group spec."""
     t = g.topology
     if t is not None and t.type == "sparse":
-        return Topology.sparse(np.asarray(t.points or [], dtype=np.int64).reshape(-1, 2))
+        try:
+            points = np.asarray(t.points or [], dtype=np.int64).reshape(-1, 2)
+        except OverflowError:
+            raise BuildError(f"sparse site coordinates must be at most {MAX_SITE:,} "
+                             "(IQR's int)") from None
+        return Topology.sparse(points)
     w, h = g.width_height
     return Topology.rect(w, h, t.wrap_x if t else False, t.wrap_y if t else False)
 

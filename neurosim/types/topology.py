@@ -24,7 +24,10 @@ from numpy.typing import ArrayLike
 
 from ..errors import BuildError
 
-__all__ = ["Topology"]
+__all__ = ["MAX_SITE", "Topology"]
+
+#: Largest coordinate of a sparse site (IQR's 32-bit int)
+MAX_SITE = 2**31 - 1
 
 
 @dataclass(frozen=True, eq=False)
@@ -273,6 +276,8 @@ def _as_points(points: ArrayLike) -> np.ndarray:
             raise BuildError("sparse site coordinates must be integers")
     elif arr.dtype.kind not in "iu":
         raise BuildError("sparse site coordinates must be integers")
+    if arr.size and arr.max() > MAX_SITE:  # the sort keys, extent x extent, must fit int64
+        raise BuildError(f"sparse site coordinates must be at most {MAX_SITE:,} (IQR's int)")
     return np.array(arr, dtype=np.int64)
 
 
