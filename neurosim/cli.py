@@ -222,16 +222,18 @@ def episode_summary(outcomes: Iterable[str]) -> str:
 def cmd_validate(args: argparse.Namespace) -> int:
     """Check a system file and print a summary or the resolved YAML (``neurosim validate``)."""
     from .build import build
+    from .build.estimate import estimate, format_bytes
     from .spec import dump
 
     spec = _load(args)
-    built = build(spec)
+    built = build(spec)  # refuses, before allocating, what would not fit
     if args.print:
         print(dump(spec), end="")
     else:
         n_syn = sum(c.n for c in built.connections.values())
-        print(f"{args.file}: ok ({len(built.groups)} groups, {len(built.connections)} "
-              f"connections, {n_syn} synapses, {len(built.modules)} modules)")
+        print(f"{args.file}: ok ({len(built.groups)} groups, {built.n_cells:,} cells, "
+              f"{len(built.connections)} connections, {n_syn:,} synapses, "
+              f"{len(built.modules)} modules, ~{format_bytes(estimate(spec).total)})")
     return 0
 
 
