@@ -152,8 +152,8 @@ class Edits:
             elif str(k.file).startswith("<command line> --set " + path + "="):
                 pos[key] = (where, v)
 
-    def propose(self, path: str, value: Any) -> Param:
-        """Return the parameter ``path`` at ``value``, or raise ConfigError; nothing changes.
+    def propose(self, path: str, value: Any) -> float | int:
+        """Return ``value`` as the number parameter ``path`` takes, or raise ConfigError.
 
         The value is checked by validating the whole edited system (see :meth:`spec`); the
         caller builds it and calls :meth:`commit`.
@@ -163,7 +163,8 @@ class Edits:
                               " (/api/system lists them)")
         if not _numeric(value):
             raise ConfigError(f"parameter '{path}' needs a number, got {value!r}")
-        return self.params[path]
+        number: float | int = value
+        return number
 
     def commit(self, path: str, value: float | int) -> None:
         """Keep the change of ``path`` (checked by :meth:`propose` and a build)."""
@@ -247,6 +248,6 @@ def _relayout(st: dict[str, Any], old: Built, new: Built) -> dict[str, Any]:
         a2, b2 = where[(g, s)]
         pool[a2:b2] = st["pool"][a:b]
     rings = np.zeros_like(new.rings)
-    for name, g in old.groups.items():
-        rings[:, :, new.groups[name].cells] = st["rings"][:, :, g.cells]
+    for name, group in old.groups.items():
+        rings[:, :, new.groups[name].cells] = st["rings"][:, :, group.cells]
     return {**st, "pool": pool, "rings": rings, "layout": new.layout}

@@ -215,10 +215,11 @@ class LiveSession(Session):
         return {}
 
     def _set(self, msg: Mapping[str, Any]) -> dict[str, Any]:
-        path, value = msg.get("path"), msg.get("value")
+        path = msg.get("path")
         if not isinstance(path, str):
             raise CommandError("'path' must be a parameter path (/api/system lists them)")
-        param = self.edits.propose(path, value)
+        value = self.edits.propose(path, msg.get("value"))
+        param = self.edits.params[path]
         if param.live:
             spec = self.edits.trial(path, value, True, self._stimuli())
             if any(not self.edits.params[p].live for p in self.edits.overrides):

@@ -175,7 +175,7 @@ class ReplaySession(Session):
             if not isinstance(tick, int) or isinstance(tick, bool):
                 raise CommandError("'tick' must be an integer")
             self._set_running(False)
-            self.row = int(min(len(self._ticks) - 1, np.searchsorted(self._ticks, tick, "left")))
+            self.row = min(len(self._ticks) - 1, int(np.searchsorted(self._ticks, tick, "left")))
             self.finished = self.row >= len(self._ticks) - 1
             return {"tick": self.tick}
         if cmd == "reset":

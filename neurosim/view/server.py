@@ -14,7 +14,7 @@ import asyncio
 import itertools
 import json
 import secrets
-from collections.abc import Collection
+from collections.abc import Collection, Mapping
 from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
@@ -161,7 +161,7 @@ async def _read_loop(ws: WebSocket, client: _Client, session: Session) -> None:
         await _send(ws, client, json.dumps(status))
 
 
-async def _answer(message: dict[str, Any], client: _Client, session: Session) -> dict[str, Any]:
+async def _answer(message: Mapping[str, Any], client: _Client, session: Session) -> dict[str, Any]:
     """Return the reply to one websocket message (never raises for a bad message)."""
     reply: dict[str, Any] = {"type": "reply", "id": None, "ok": False}
     text = message.get("text")
