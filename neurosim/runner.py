@@ -10,6 +10,7 @@ from typing import Any
 from . import __version__
 from .build import Built, build
 from .record import EpisodeSeries, Recorder, Series
+from .record.tracefile import check_output
 from .simulator import Simulator
 from .spec.load import dump
 from .spec.schema import SystemSpec
@@ -73,8 +74,17 @@ def run(spec: SystemSpec, out: str | Path | None, ticks: int | None = None,
     """Build and run ``spec``, writing the trace to ``out`` (``None``: no trace).
 
     Everything that can fail on bad input (validation, build, module set-up) happens before the
-    output file is opened, so a bad config never leaves a truncated trace behind.
+    output file is opened, so a bad config never leaves a truncated trace behind; an output that
+    cannot be written (a directory, a missing or read-only directory, a file a running process
+    writes) is refused first of all, touching nothing there.
+
+    Raises
+    ------
+    neurosim.errors.ConfigError
+        If the spec cannot be built or ``out`` cannot be written.
     """
+    if out is not None:
+        check_output(Path(out))
     built = build(spec, seed)
     sim = Simulator(built)
     if restore is not None:

@@ -29,7 +29,8 @@ def _chunk_rows(row_bytes: int) -> int:
 class _Stream:
     """One appendable dataset and the number of rows it holds on disk."""
 
-    __slots__ = ("path", "shape", "dtype", "attrs", "chunk_rows", "row_bytes", "ds", "length")
+    __slots__ = ("path", "shape", "dtype", "attrs", "chunk_rows", "row_bytes", "ds", "length",
+                 "partial_bytes")
 
     def __init__(self, path: str, shape: tuple[int, ...], dtype: DTypeLike,
                  attrs: Mapping[str, Any] | None = None) -> None:
@@ -41,6 +42,8 @@ class _Stream:
         self.chunk_rows = _chunk_rows(self.row_bytes)
         self.ds: h5py.Dataset | None = None
         self.length = 0
+        #: stored (compressed) bytes of the partial last chunk, which the next append rewrites
+        self.partial_bytes = 0
 
     def create(self, f: h5py.File, compress: bool = True) -> h5py.Dataset:
         opts: dict[str, Any] = {}
@@ -59,10 +62,6 @@ class _Stream:
         for key, value in self.attrs.items():
             self.ds.attrs[key] = attr_value(value)
         return self.ds
-
-    def rewrite_bytes(self, n: int) -> int:
-        """Uncompressed bytes an append of ``n`` rows writes: the partial last chunk and them."""
-        return ((self.length % self.chunk_rows) + n) * self.row_bytes
 
     def append(self, rows: np.ndarray) -> None:
         """Append ``rows`` and flush this dataset to disk.
@@ -90,3 +89,6 @@ class _Stream:
         ds[start:stop] = rows
         ds.flush()
         self.length = stop
+        head = stop % self.chunk_rows
+        self.partial_bytes = 0 if head == 0 else ds.id.get_chunk_info_by_coord(
+            (stop - head, *(0 for _ in self.shape))).size

@@ -32,7 +32,7 @@ from .stream import _Stream
 from .writer import _Block
 
 #: Free space a flush leaves for HDF5's metadata and for the close and its attributes.
-SPACE_RESERVE = 1 << 20
+SPACE_RESERVE = 256 << 10
 
 
 class DiskFull(OSError):
@@ -148,6 +148,8 @@ class _TraceFile:
         self._lock = WriterLock(path)
         #: set when a write failed inside HDF5: the file is abandoned, not closed
         self._failed = False
+        #: uncompressed bytes appended so far (for the compression the space check expects)
+        self._raw_bytes = 0
 
     @property
     def row_bytes(self) -> int:
@@ -221,37 +223,37 @@ class _TraceFile:
         DiskFull
             If the block may not fit on the file system; nothing was written.
         """
-        self._check_space(block)
+        raw = self._check_space(block)
         try:
             self._append(block)
         except BaseException:
             self._failed = True
             raise
+        self._raw_bytes += raw
 
-    def _check_space(self, block: _Block) -> None:
+    def _check_space(self, block: _Block) -> int:
         """Raise :class:`DiskFull` unless the file system has room for ``block`` and a close.
 
-        The bound is uncompressed: each dataset's partial last chunk, which a flush rewrites
-        elsewhere, plus the new rows, plus :data:`SPACE_RESERVE`.
+        The estimate: each dataset's partial last chunk as stored (a flush rewrites it
+        elsewhere), the new rows compressed as the rows so far were (file bytes per row byte
+        appended; 1 before the first flush), twice over, and :data:`SPACE_RESERVE`. An
+        estimate too low only means HDF5 meets the full disk itself (the file is then
+        abandoned, see the module's docstring). Returns the block's uncompressed bytes.
         """
+        parts = [(st, block.n) for st in (*self.streams, self._time, self._ticks)]
+        parts += [(st, len(block.episodes)) for st in (self._episodes, *self.ep_streams.values())]
+        parts.append((self._events, len(block.events)))
+        raw = sum(k * st.row_bytes for st, k in parts)
         if not hasattr(os, "statvfs"):  # pragma: no cover - Windows
-            return
-        n = block.n
-        need = SPACE_RESERVE
-        if n:
-            for st in (*self.streams, self._time, self._ticks):
-                need += st.rewrite_bytes(n)
-        if block.episodes:
-            need += self._episodes.rewrite_bytes(len(block.episodes))
-            for st in self.ep_streams.values():
-                need += st.rewrite_bytes(len(block.episodes))
-        if block.events:
-            need += self._events.rewrite_bytes(len(block.events))
-        st = os.statvfs(self.path.parent)
-        free = st.f_bavail * st.f_frsize
+            return raw
+        ratio = min(1.0, self.path.stat().st_size / self._raw_bytes) if self._raw_bytes else 1.0
+        need = SPACE_RESERVE + sum(st.partial_bytes for st, k in parts if k) + int(2 * ratio * raw)
+        fs = os.statvfs(self.path.parent)
+        free = fs.f_bavail * fs.f_frsize
         if free < need:
             raise DiskFull(errno.ENOSPC, f"{os.strerror(errno.ENOSPC)} ({free} bytes free, the "
                            f"next flush may need {need})", str(self.path))
+        return raw
 
     def _append(self, block: _Block) -> None:
         n = block.n

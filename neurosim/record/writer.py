@@ -114,18 +114,18 @@ class _BlockWriter:
     def _run(self) -> None:
         while True:
             block = self._work.get()
+            if block is None:
+                self._work.task_done()
+                return
             try:
-                if block is None:
-                    return
                 if self.error is None:  # after a failure the file state is unknown: stop
                     self._write(block)
             except BaseException as e:
                 self._failed(block, e)
             finally:
-                if block is not None:
-                    block.episodes = []
-                    block.events = []
-                    self._free.put(block)
+                block.episodes = []
+                block.events = []
+                self._free.put(block)
                 self._work.task_done()
 
     def _failed(self, block: _Block, error: BaseException) -> None:
