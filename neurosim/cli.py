@@ -159,10 +159,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     spec = _load(args, seed=args.seed, ticks=args.ticks)
     out = None
     if not args.no_trace:
-        out = Path(args.output) if args.output else Path("traces") / (Path(args.file).stem + ".h5")
-        if out.exists() and out.is_dir():
-            raise ConfigError(f"output is a directory: {out}")
-        out.parent.mkdir(parents=True, exist_ok=True)
+        if args.output:  # its directory must exist: run() checks it before the build
+            out = Path(args.output)
+        else:
+            out = Path("traces") / (Path(args.file).stem + ".h5")
+            out.parent.mkdir(parents=True, exist_ok=True)  # the default directory is made
     bar = None
     if not args.quiet:
         from tqdm import tqdm
