@@ -158,17 +158,20 @@ def test_b1_classes_from_how_the_search_ended():
     rec = _b_record({4.0: "odour", 8.0: "odour", 16.0: "timeout"})
     keys = [condition_key("missing", "dwell", th) for th in THETAS]
     got = cb.explain(rec, {keys[0]: _b_search("F3", missing=["M1"]),
-                           keys[1]: _b_search("F3", missing=["M1"]), keys[2]: _b_search()})
+                           keys[1]: _b_search("F3", missing=["M1"]),
+                           keys[2]: _b_search("N1", "N2", "N1")})
     assert list(got) == ["b1[missing/dwell]"]  # no other case or reading was run
     text = got["b1[missing/dwell]"]
     assert ct.kinds(text) == [cb.ODOUR, cb.TIMEOUT]
     assert ("θ = 4, 8 s: after 3.5 s, con 0.42, started 1.10 m from the feeder, met F3, "
             "missing M1") in text
-    assert "θ = 16 s: after 3.5 s, con 0.42, started 1.10 m from the feeder, met no landmark" \
-        in text
+    assert "θ = 16 s: after 3.5 s, con 0.42, started 1.10 m from the feeder, met N1 N2 " \
+        "(3 meetings)" in text
     others = _b_record({4.0: "window_cap", 8.0: "episode_end"})
-    assert ct.kinds(cb.explain(others, {})["b1[missing/dwell]"]) == [cb.WINDOW_CAP,
-                                                                      cb.EPISODE_END]
+    text = cb.explain(others, {keys[0]: _b_search()})["b1[missing/dwell]"]
+    assert ct.kinds(text) == [cb.WINDOW_CAP, cb.EPISODE_END]
+    assert "θ = 4 s: after 3.5 s, con 0.42, started 1.10 m from the feeder, met no landmark" \
+        in text
     assert cb.explain(_b_record({}), {}) == {}
 
 

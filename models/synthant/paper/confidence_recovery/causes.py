@@ -90,11 +90,12 @@ def describe_search(events: list[dict[str, Any]], feeder: tuple[float, float],
         p = events[0]["payload"]
         text.append(f"started {math.hypot(p['x'] - feeder[0], p['y'] - feeder[1]):.2f} m "
                     "from the feeder")
-        met = list(dict.fromkeys(e["payload"]["label"] for e in events[1:]
-                                 if e["kind"] == "encounter"))
+        meetings = [e["payload"]["label"] for e in events[1:] if e["kind"] == "encounter"]
+        met = list(dict.fromkeys(meetings))
         miss = list(dict.fromkeys(e["payload"]["label"] for e in events
                                   if e["kind"] == "missing"))
-        text.append(f"met {' '.join(met)}" if met else "met no landmark")
+        text.append(f"met {' '.join(met)} ({len(meetings)} meetings)" if len(meetings) > 1
+                    else f"met {met[0]}" if met else "met no landmark")
         if miss:
             text.append(f"missing {' '.join(miss)}")
     return ", ".join(text)

@@ -117,7 +117,8 @@ def _search(runs: Runs, run: int, start_tick: int) -> tuple[list[dict[str, Any]]
     ev = ev[:end + 1]
     start = ev[0]["payload"] if ev else {}
     last = ev[-1]["payload"] if ev and ev[-1]["kind"] == "search" else {}
-    met = list(dict.fromkeys(e["payload"]["label"] for e in ev if e["kind"] == "encounter"))
+    meetings = [e["payload"]["label"] for e in ev if e["kind"] == "encounter"]
+    met = list(dict.fromkeys(meetings))
     anchors = sum(1 for e in ev if e["kind"] == "search_anchor")
     text = [f"after {last['duration']:.1f} s at con {last['con']:.2f}" if "duration" in last
             else "open at the run's end"]
@@ -125,7 +126,8 @@ def _search(runs: Runs, run: int, start_tick: int) -> tuple[list[dict[str, Any]]
         far = math.hypot(start["x"] - runs.feeder[0], start["y"] - runs.feeder[1])
         text.append(f"started {far:.2f} m from the feeder")
     text.append(f"{anchors} anchor{'' if anchors == 1 else 's'}")
-    text.append(f"met {' '.join(met)}" if met else "met no landmark")
+    text.append(f"met {' '.join(met)} ({len(meetings)} meetings)" if len(meetings) > 1
+                else f"met {met[0]}" if met else "met no landmark")
     return ev, ", ".join(text)
 
 
