@@ -32,8 +32,9 @@ psutil = pytest.importorskip("psutil")  # a dependency of distributed
 
 NEUROSIM = str(Path(sys.executable).with_name("neurosim"))
 DASK = str(Path(sys.executable).with_name("dask"))
-#: a run of the delay line long enough (about a second) to be killed in its middle
-LONG = "ticks=300000"
+#: a run of the delay line long enough (a quarter of a second, more on a busy machine) to be
+#: killed in its middle
+LONG = "ticks=200000"
 WAIT = 120.0  # seconds: the deadline of every wait (a loaded machine is slow, never stuck)
 
 
@@ -119,7 +120,7 @@ def test_worker_killed_in_a_run_is_retried_and_the_summary_shows_it_once(system,
     attempts = {r["name"]: r["attempts"] for r in summary["runs"]}
     assert attempts == {n: 2 if n == name else 1 for n in attempts}
     for r in summary["runs"]:
-        assert status_of(out / r["trace"]) == ("complete", 300000)
+        assert status_of(out / r["trace"]) == ("complete", 200000)
     assert not list(out.glob("*.part"))  # the killed attempt's file is gone
 
 
@@ -152,18 +153,18 @@ def test_worker_deaths_beyond_the_limit_fail_the_run_and_the_others_finish(syste
 def test_killed_sweep_resumes_without_redoing_finished_runs(system, tmp_path):
     out = tmp_path / "out"
     command = sweep_command(system, out)
-    command[command.index("0:3")] = "0:5"
+    command[command.index("0:3")] = "0:4"
     proc = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
     try:
-        def midway():  # a run finished (its row written) and another one being written
+        def midway():  # two runs finished (their rows written) and another one being written
             summary = summary_of(out)
-            if summary is None or not summary["complete"]:
+            if summary is None or summary["complete"] < 2:
                 return None
             done = {r["name"] for r in summary["runs"] if r["status"] == "complete"}
             return [p for p in attempts_in_progress(out) if p.name.split(".h5.")[0] not in done]
 
-        wait_for("one run finished and one running", midway)
+        wait_for("two runs finished and one running", midway)
         os.kill(proc.pid, signal.SIGKILL)  # the sweep alone: its workers go with it
         proc.wait(timeout=WAIT)
         wait_for("the killed sweep's workers to exit", lambda: not any(
@@ -193,12 +194,12 @@ def test_killed_sweep_resumes_without_redoing_finished_runs(system, tmp_path):
     again = subprocess.run(command, capture_output=True, text=True, timeout=WAIT)
     assert again.returncode == 0, again.stderr
     summary = summary_of(out)
-    assert [r["name"] for r in summary["runs"]] == [f"seed{s:04d}" for s in range(5)]
-    assert (summary["complete"], summary["failed"]) == (5, 0)
-    assert summary["reused"] == len(kept) and summary["submitted"] == 5 - len(kept)
+    assert [r["name"] for r in summary["runs"]] == [f"seed{s:04d}" for s in range(4)]
+    assert (summary["complete"], summary["failed"]) == (4, 0)
+    assert summary["reused"] == len(kept) >= 1 and summary["submitted"] == 4 - len(kept)
     for r in summary["runs"]:
         assert r["reused"] == (r["name"] in kept)
-        assert status_of(out / r["trace"]) == ("complete", 300000)
+        assert status_of(out / r["trace"]) == ("complete", 200000)
         if r["name"] in kept:  # not redone: the very same file
             assert os.stat(out / r["trace"]).st_ino == kept[r["name"]]
     assert os.stat(stale).st_ino != stale_inode  # replaced by a new, complete trace
@@ -214,13 +215,16 @@ def _in_group(proc, pgid):
 
 def test_two_attempts_at_one_run_at_once_both_end_complete(system, tmp_path):
     # e.g. a killed sweep's run still going on an external cluster while the restarted sweep
-    # runs it again: each attempt writes its own file and renames it into place
+    # runs it again: each attempt writes its own file and renames it into place (two threads
+    # here: the same files as two workers, without a cluster)
     out = tmp_path / "seed0000.h5"
-    args = (str(system), 0, [LONG], str(out))
-    outcomes = run_jobs([Job("first", run_one, args), Job("second", run_one, args)], workers=2)
-    assert [o.value["status"] for o in outcomes] == ["complete", "complete"]
-    assert [o.value["error"] for o in outcomes] == [None, None]
-    assert status_of(out) == ("complete", 300000)
+    attempts = [in_thread(run_one, str(system), 0, [LONG], str(out)) for _ in range(2)]
+    for thread, _ in attempts:
+        thread.join(WAIT)
+    records = [result.get("value") or result for _, result in attempts]
+    assert [r.get("status") for r in records] == ["complete", "complete"], records
+    assert [r["error"] for r in records] == [None, None]
+    assert status_of(out) == ("complete", 200000)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["seed0000.h5"]
 
 
@@ -357,7 +361,7 @@ def test_external_scheduler_runs_a_sweep_and_survives_a_killed_worker(
     assert {r["name"]: r["attempts"] for r in summary["runs"]} == {
         f"seed{s:04d}": 2 if f"seed{s:04d}" == name else 1 for s in range(3)}
     for r in summary["runs"]:
-        assert status_of(out / r["trace"]) == ("complete", 300000)
+        assert status_of(out / r["trace"]) == ("complete", 200000)
     assert not list(out.glob("*.part"))
 
 
@@ -403,5 +407,5 @@ def test_killed_sweep_restarted_while_its_runs_go_on_in_the_cluster(
             client.processing().values()))
         time.sleep(0.5)  # a released task's last lines (its rename) after the worker's report
     for r in summary["runs"]:  # whichever attempt renamed its file last, the trace is whole
-        assert status_of(out / r["trace"]) == ("complete", 300000)
+        assert status_of(out / r["trace"]) == ("complete", 200000)
     assert not list(out.glob("*.part"))  # the orphans' files were removed by the rerun
