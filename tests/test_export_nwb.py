@@ -214,10 +214,32 @@ def test_rows_are_streamed_a_bounded_block_at_a_time(tmp_path):
     with h5py.File(tmp_path / "d.h5", "w") as h:
         h["x"] = data
         src = Counting(h["x"])
-        it = DatasetRows(src, 45_000, buffer_mb=0.5, chunk_mb=0.125)
+        it = DatasetRows({"x": src}, "x", 45_000, buffer_mb=0.5, chunk_mb=0.125)
         got = np.concatenate([np.asarray(b.data) for b in it])
     np.testing.assert_array_equal(got, data[:45_000])  # only the complete rows
     assert max(src.reads) * 40 * 4 <= 0.5 * 2**20  # never more than one buffer read at once
+
+
+def test_two_readers_of_one_dataset_survive_a_refresh(tmp_path):
+    # in SWMR-read mode, refreshing a dataset while another handle of it is open makes that
+    # handle read the first chunk in place of later ones; the readers hold no handle
+    from neurosim.export.chunks import DatasetRows
+
+    data = np.arange(3000.0).reshape(1000, 3)
+    with h5py.File(tmp_path / "s.h5", "w", libver="latest") as h:
+        ds = h.create_dataset("x", shape=(0, 3), maxshape=(None, 3), chunks=(100, 3),
+                              dtype="f8")
+        h.swmr_mode = True
+        ds.resize((1000, 3))
+        ds[:] = data
+    with h5py.File(tmp_path / "s.h5", "r", swmr=True) as f:
+        xy = DatasetRows(f, "x", 1000, (0, 1), buffer_mb=0.01, chunk_mb=0.001)
+        heading = DatasetRows(f, "x", 1000, 2, buffer_mb=0.01, chunk_mb=0.001)
+        f["x"].refresh()  # as Trace does whenever it reads or lists a dataset
+        got_xy = np.concatenate([np.asarray(b.data) for b in xy])
+        got_h = np.concatenate([np.asarray(b.data) for b in heading])
+    np.testing.assert_array_equal(got_xy, data[:, :2])
+    np.testing.assert_array_equal(got_h, data[:, 2])
 
 
 def test_uneven_ticks_get_timestamps(tmp_path):
@@ -251,3 +273,14 @@ def test_a_trace_with_uneven_ticks_exports_with_shared_timestamps(tmp_path):
             assert g[name].rate is None
             np.testing.assert_array_equal(g[name].timestamps[:], np.array(ticks) * 0.5)
             np.testing.assert_array_equal(g[name].data[:, 0], sign * np.array(ticks))
+
+
+def test_a_trace_without_rows_exports(tmp_path):
+    from neurosim.export.nwb import export_nwb
+    from neurosim.record import Recorder, Series
+
+    with Recorder(tmp_path / "e.h5", {"system_name": "empty", "seed": 1},
+                  [Series("groups/a/act", np.zeros(3), attrs={"shape": [3, 1]})], dt=0.5):
+        pass
+    with pynwb.NWBHDF5IO(str(export_nwb(tmp_path / "e.h5")), "r") as io:
+        assert io.read().processing["groups"]["a_act"].data.shape == (0, 3)

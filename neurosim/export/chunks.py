@@ -22,55 +22,68 @@ BLOCK_ROWS = 1 << 16
 
 
 class DatasetRows(GenericDataChunkIterator):  # type: ignore[misc]  # hdmf ships no types
-    """The first ``n_rows`` rows of an h5py dataset (optionally some columns), read as needed.
+    """The first ``n_rows`` rows of a trace dataset (optionally some columns), read as needed.
 
     Parameters
     ----------
-    source : h5py.Dataset
-        A dataset with time first, ``(T, ...)``.
+    file : h5py.File or h5py.Group
+        Where the dataset is (a trace open in SWMR-read mode).
+    path : str
+        The dataset, with time first, ``(T, ...)``.
     n_rows : int
-        Complete rows (a trace's ``len(/ticks)``; the dataset may hold more after a kill).
+        Complete rows, at least 1 (a trace's ``len(/ticks)``; the dataset may hold more
+        after a kill).
     columns : int, tuple of int or None
         ``None``: every column; a tuple: those columns of a 2-D dataset, in order; an int: that
         one column, as a 1-D series.
     buffer_mb, chunk_mb : float
         Size of one read from the trace and of one chunk of the written dataset.
+
+    Notes
+    -----
+    The dataset is opened for each read and closed after it, never held. In SWMR-read mode,
+    refreshing a dataset while a second handle of it is open makes that handle read wrong
+    chunks (every chunk after the first, or "can't insert duplicate key"; HDF5 2.0.0,
+    h5py 3.16), and an export holds several readers of one dataset (e.g. a position and a
+    heading of one pose) while the trace refreshes datasets as it is walked.
     """
 
-    def __init__(self, source: h5py.Dataset, n_rows: int,
+    def __init__(self, file: h5py.File | h5py.Group, path: str, n_rows: int,
                  columns: int | tuple[int, ...] | None = None, *, buffer_mb: float = 16.0,
                  chunk_mb: float = 1.0) -> None:
-        self._source = source
+        self._file, self._path = file, path
         self._n = int(n_rows)
         self._columns = columns
+        source = file[path]
+        self._dtype = np.dtype(source.dtype)
         if isinstance(columns, int):
             self._shape: tuple[int, ...] = (self._n,)
         elif columns is None:
             self._shape = (self._n, *source.shape[1:])
         else:
             self._shape = (self._n, len(columns))
-        row_bytes = max(1, source.dtype.itemsize * math.prod(self._shape[1:]))
+        del source
+        row_bytes = max(1, self._dtype.itemsize * math.prod(self._shape[1:]))
         # whole rows per chunk and per buffer (a chunk divides its buffer, as hdmf requires)
         chunk_rows = max(1, min(self._n, int(chunk_mb * 2**20) // row_bytes))
         buffer_rows = chunk_rows * max(1, int(buffer_mb / chunk_mb))
-        buffer_rows = min(buffer_rows, math.ceil(self._n / chunk_rows) * chunk_rows)
+        buffer_rows = min(buffer_rows, self._n)  # a whole series may end mid-chunk
         super().__init__(chunk_shape=(chunk_rows, *self._shape[1:]),
                          buffer_shape=(buffer_rows, *self._shape[1:]))
 
     def _get_data(self, selection: tuple[slice, ...]) -> np.ndarray:
-        rows = selection[0]
+        block = np.asarray(self._file[self._path][selection[0]])
         if self._columns is None:
-            return np.asarray(self._source[selection])
-        block = self._source[rows]
+            return block[(slice(None), *selection[1:])]
         if isinstance(self._columns, int):
-            return np.asarray(block[:, self._columns])
-        return np.asarray(block[:, list(self._columns)][(slice(None), *selection[1:])])
+            return block[:, self._columns]
+        return block[:, list(self._columns)][(slice(None), *selection[1:])]
 
     def _get_maxshape(self) -> tuple[int, ...]:
         return self._shape
 
     def _get_dtype(self) -> np.dtype:
-        return np.dtype(self._source.dtype)
+        return self._dtype
 
 
 def clock(ticks: h5py.Dataset, n_rows: int, dt: float) -> dict[str, Any] | None:

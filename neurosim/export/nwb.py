@@ -34,6 +34,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from hdmf.backends.hdf5 import H5DataIO
 from pynwb import NWBHDF5IO, NWBFile, ProcessingModule, TimeSeries
 from pynwb.behavior import CompassDirection, Position, SpatialSeries
@@ -106,7 +107,14 @@ class _Series:
 
     def data(self, path: str, columns: int | tuple[int, ...] | None = None) -> Any:
         """Return the first ``n`` rows of dataset ``path``, streamed and gzip-compressed."""
-        return H5DataIO(DatasetRows(self.tr._ds(path), self.n, columns,
+        if self.n == 0:  # nothing to stream (a run that recorded no tick)
+            shape = self.tr._f[path].shape[1:]
+            if isinstance(columns, int):
+                shape = ()
+            elif columns is not None:
+                shape = (len(columns),)
+            return np.zeros((0, *shape), dtype=self.tr._f[path].dtype)
+        return H5DataIO(DatasetRows(self.tr._f, path, self.n, columns,
                                     buffer_mb=self.buffer_mb), compression="gzip")
 
     def make(self, cls: Callable[..., TimeSeries], **kw: Any) -> TimeSeries:
