@@ -17,8 +17,8 @@ not a working tree with someone's unfinished change.
 The recipe: experiment (a), ``systems/experiments/landmark_stability.yaml`` (the whole ant with
 the contextual layer), cut to three runs with the feeder 1.2 m from the nest, seed 2, and the
 landmarks displaced from run 2 on: run 1 explores with an empty memory; runs 2 and 3 are
-guided by the stored vector and the memory, meet displaced landmarks (violations of eq. 12, a
-missing landmark) and search (about 900 ticks, 3 s). ``tests/synthant/test_golden.py`` checks
+guided by the stored vector and the memory; in run 3 a displaced landmark (a violation of
+eq. 12) starts a search, which the feeder's odour ends after 1.4 s. ``tests/synthant/test_golden.py`` checks
 that the file still covers memory guidance and a search; if a change of behaviour loses them,
 pick another seed here.
 """
