@@ -18,9 +18,9 @@ The recipe: experiment (a), ``systems/experiments/landmark_stability.yaml`` (the
 the contextual layer), cut to three runs with the feeder 1.2 m from the nest, seed 2, and the
 landmarks displaced from run 2 on: run 1 explores with an empty memory; runs 2 and 3 are
 guided by the stored vector and the memory; in run 3 a displaced landmark (a violation of
-eq. 12) starts a search, which the feeder's odour ends after 1.4 s. ``tests/synthant/test_golden.py`` checks
-that the file still covers memory guidance and a search; if a change of behaviour loses them,
-pick another seed here.
+eq. 12) starts a search, which the feeder's odour ends after 1.4 s.
+``tests/synthant/test_golden.py`` checks that the file still covers memory guidance and a
+search; if a change of behaviour loses them, pick another seed here.
 """
 
 from __future__ import annotations

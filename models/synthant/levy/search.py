@@ -144,8 +144,7 @@ class LevySearch:
         return max(p.theta_floor, p.theta_lc * (1.0 - confidence / p.r_low))
 
     def new_run(self) -> None:
-        """Start of an episode: stop any search, re-allow one low-confidence search (F5) and
-        searches after a timeout."""
+        """Start an episode: stop any search, allow one low-confidence search (F5) again."""
         self.stop()
         self.lc_started = 0
         self.timed_out = 0
@@ -413,7 +412,7 @@ class LevySearch:
         self._anchors.append((self._t, self._i[0], self._i[1], cause))
 
     def _extent(self) -> float:
-        """The walk's scale: 1, or θ / θ_ref under ``theta_reading="range"``."""
+        """Return the walk's scale: 1, or θ / θ_ref under ``theta_reading="range"``."""
         p = self.params
         return self._theta / p.reach_theta_ref if p.theta_reading == "range" else 1.0
 
