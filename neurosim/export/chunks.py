@@ -21,7 +21,7 @@ __all__ = ["DatasetRows", "clock", "BLOCK_ROWS"]
 BLOCK_ROWS = 1 << 16
 
 
-class DatasetRows(GenericDataChunkIterator):  # type: ignore[misc]  # hdmf ships no types
+class DatasetRows(GenericDataChunkIterator):
     """The first ``n_rows`` rows of a trace dataset (optionally some columns), read as needed.
 
     Parameters
@@ -73,11 +73,12 @@ class DatasetRows(GenericDataChunkIterator):  # type: ignore[misc]  # hdmf ships
 
     def _get_data(self, selection: tuple[slice, ...]) -> np.ndarray:
         block = np.asarray(self._file[self._path][selection[0]])
+        columns = (slice(None),) + tuple(selection[1:])  # rows as read, columns as asked
         if self._columns is None:
-            return block[(slice(None), *selection[1:])]
+            return block[columns]
         if isinstance(self._columns, int):
             return block[:, self._columns]
-        return block[:, list(self._columns)][(slice(None), *selection[1:])]
+        return block[:, list(self._columns)][columns]
 
     def _get_maxshape(self) -> tuple[int, ...]:
         return self._shape
