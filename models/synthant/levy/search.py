@@ -144,7 +144,7 @@ class LevySearch:
         return max(p.theta_floor, p.theta_lc * (1.0 - confidence / p.r_low))
 
     def new_run(self) -> None:
-        """Start an episode: stop any search, allow one low-confidence search (F5) again."""
+        """Start an episode: stop any search and reset the run's limits (F5, timeouts)."""
         self.stop()
         self.lc_started = 0
         self.timed_out = 0
