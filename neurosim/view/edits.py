@@ -228,6 +228,10 @@ def carry(old: Simulator, new: Simulator) -> None:
     ConfigError
         When the two builds differ in more than parameters (e.g. the delays' ring depth).
     """
+    if not old._started:
+        # nothing has run (tick 0, modules not initialised, so some cannot give a state):
+        # the new build, equally fresh, is already where the old one stands
+        return
     st = old.state()
     if st["layout"] != new.built.layout:
         st = _relayout(st, old.built, new.built)
