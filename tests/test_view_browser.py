@@ -166,6 +166,17 @@ def test_arena_canvas_changes_between_frames(live: tuple[Server, Any]) -> None:
     assert int(canvas.get_attribute("data-tick")) > int(first_tick)
 
 
+def test_diagram_draws_every_connection_by_its_kind(live: tuple[Server, Any]) -> None:
+    server, page = live
+    system = server.get("/api/system").json()
+    chips = page.eval_on_selector_all("#diagram g.group", "gs => gs.map(g => g.dataset.group)")
+    assert sorted(chips) == sorted(g["name"] for g in system["groups"])
+    heads = page.eval_on_selector_all(
+        "#diagram path.wire", "ps => ps.map(p => p.getAttribute('marker-end'))")
+    assert sorted(heads) == sorted(f"url(#head-{c['kind']})" for c in system["connections"])
+    assert {"excitatory", "inhibitory"} <= {c["kind"] for c in system["connections"]}
+
+
 def test_pause_stops_the_servers_tick(live: tuple[Server, Any]) -> None:
     server, page = live
     page.click("#btn-run")
@@ -207,6 +218,10 @@ def test_parameter_control_changes_the_server(live: tuple[Server, Any]) -> None:
     page.wait_for_selector(f'#params input[data-path="{p["path"]}"].changed')
     assert _live_parameter(server, p["path"])["value"] == pytest.approx(new)
     assert f"persistence: {new}" in server.get("/api/yaml").text
+    with page.expect_download() as download:
+        page.click("#btn-yaml")
+    assert download.value.suggested_filename == "synthant-view.yaml"
+    assert Path(download.value.path()).read_text() == server.get("/api/yaml").text
 
     # a value the YAML refuses: the message is shown, the server keeps the value in force
     box.fill("-3")

@@ -28,8 +28,9 @@ function markers(svg) {
   const defs = el("defs", {}, svg);
   for (const [kind, { colour, head }] of Object.entries(KIND_STYLE)) {
     const m = el("marker", {
-      id: `head-${kind}`, viewBox: "0 0 10 10", refX: head === "arrow" ? 9 : 5, refY: 5,
-      markerWidth: 7, markerHeight: 7, orient: "auto-start-reverse",
+      // each head ends where its wire does, at the target chip's edge (drawn over the wire)
+      id: `head-${kind}`, viewBox: "0 0 10 10", refX: { arrow: 9, bar: 7, diamond: 10 }[head], refY: 5,
+      markerWidth: 8, markerHeight: 8, orient: "auto-start-reverse",
     }, defs);
     const shape = {
       arrow: ["path", { d: "M0,0 L10,5 L0,10 z" }],
@@ -63,6 +64,8 @@ function layout(system, columns) {
       chips.set(g, {
         x: x + PAD + (i % per) * (CHIP_W + GAP),
         y: y + TITLE + Math.floor(i / per) * (CHIP_H + GAP),
+        // arrows between chips of one column bow out on the outer side of the process
+        side: per === 2 && i % 2 === 0 ? -1 : 1,
       });
     });
   }
@@ -73,9 +76,10 @@ function layout(system, columns) {
 /** The path of a connection from chip `a` to chip `b` (a loop when they are the same group). */
 function route(a, b) {
   if (a === b) {
-    const x = a.x + CHIP_W;
+    const x = a.side > 0 ? a.x + CHIP_W : a.x;
     const y = a.y + CHIP_H / 2;
-    return `M${x},${y - 4} C${x + 22},${y - 16} ${x + 22},${y + 16} ${x},${y + 4}`;
+    const d = 22 * a.side;
+    return `M${x},${y - 4} C${x + d},${y - 16} ${x + d},${y + 16} ${x},${y + 4}`;
   }
   const ax = a.x + CHIP_W / 2;
   const bx = b.x + CHIP_W / 2;
@@ -89,11 +93,15 @@ function route(a, b) {
     const dx = (x2 - x1) / 2;
     return `M${x1},${y1} C${x1 + dx},${y1} ${x2 - dx},${y2} ${x2},${y2}`;
   }
-  const y1 = a.y < b.y ? a.y + CHIP_H : a.y;
-  const y2 = a.y < b.y ? b.y : b.y + CHIP_H;
-  // a bow to the right keeps arrows between chips of one column off the chips between them
-  const bow = CHIP_W * 0.6 + Math.min(40, Math.abs(y2 - y1) / 6);
-  return `M${ax + 20},${y1} C${ax + bow},${y1} ${bx + bow},${y2} ${bx + 20},${y2}`;
+  // one column: leave and enter on the outer side, bowing out further for distant chips
+  const x1 = a.side > 0 ? a.x + CHIP_W : a.x;
+  const x2 = b.side > 0 ? b.x + CHIP_W : b.x;
+  // leave a little above the middle, enter a little below, and bow upward arrows further,
+  // so the two directions between two chips stay apart
+  const y1 = a.y + CHIP_H / 2 - 3;
+  const y2 = b.y + CHIP_H / 2 + 3;
+  const bow = a.side * (Math.min(36, 12 + Math.abs(y2 - y1) / 6) + (b.y < a.y ? 10 : 0));
+  return `M${x1},${y1} C${x1 + bow},${y1} ${x2 + bow},${y2} ${x2},${y2}`;
 }
 
 /**
@@ -106,7 +114,9 @@ export function drawDiagram(svg, system, onGroup) {
   // two columns of processes keep the chips' names legible in the page's left column
   const columns = system.processes.length > 8 ? 3 : Math.min(2, system.processes.length);
   const { boxes, chips, width, height } = layout(system, columns);
-  svg.setAttribute("viewBox", `-4 -4 ${width + 40} ${height + 8}`);
+  // room for the arrows that bow out left and right of the processes
+  svg.setAttribute("viewBox", `-40 -4 ${width + 80} ${height + 8}`);
+  svg.style.maxWidth = `${width + 80}px`; // never drawn larger than life
 
   for (const { proc, x, y, w, h } of boxes) {
     const g = el("g", { class: "process" }, svg);

@@ -49,7 +49,7 @@ function parameterRow(conn, p) {
       $("param-error").hidden = true;
     } else if (reply) {
       input.classList.add("refused");
-      $("param-error").textContent = `${p.path} = ${value} refused:\n${reply.error}`;
+      $("param-error").textContent = `${p.path} = ${value} refused:\n${reply.error || "(no reason given)"}`;
       $("param-error").hidden = false;
       input.value = current;
     }
