@@ -230,3 +230,14 @@ def test_the_memory_estimate_bounds_a_large_build():
     spec = neurosim.loads(TWO_GROUPS.format(a="[1000, 1]", b="[1000, 1]", extra=""))
     peak = peak_allocated(lambda: build(spec, backend="numpy"))  # 1e6 synapses
     assert peak <= estimate(spec).total <= 2 * peak, (peak, estimate(spec).total)
+
+
+def test_integers_beyond_pythons_digit_limit(write, capsys):
+    p = write("neurosim: 1\nseed: 1" + "0" * 5000 + "\n")
+    code, _, err = _validate(p, capsys)
+    assert code == 2 and err.startswith(f"{p}:2:7: error: integer of 5,001 characters; at "
+                                        "most 4,300 digits"), err
+    big = "1" + "0" * 4000  # a product of two has 8001 digits: too many for str()
+    p = write(f"neurosim: 1\nprocesses:\n  p:\n    groups:\n      a: {{shape: [{big}, {big}]}}\n")
+    code, _, err = _validate(p, capsys)
+    assert code == 2 and "group 'a' of 1.00e8000 cells needs ~" in err, err

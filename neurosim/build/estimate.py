@@ -27,6 +27,7 @@ whose estimate exceeds the memory the machine has available
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from dataclasses import dataclass, field
@@ -97,8 +98,9 @@ def _count(n: int) -> str:
     """Return ``n`` with thousands separators, or as ``1.23e45`` from 10¹⁵ on."""
     if n < 10**15:
         return f"{n:,}"
-    digits = str(n)  # an int: a file's sizes may be far beyond a float's range
-    return f"{digits[0]}.{digits[1:3]}e{len(digits) - 1}"
+    # an int: a file's sizes may be far beyond a float's range (and str()'s digit limit)
+    exp = math.floor(math.log10(n))
+    return f"{10 ** (math.log10(n) - exp):.2f}e{exp}"
 
 
 def _gib(n: int) -> str:

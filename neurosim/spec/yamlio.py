@@ -20,6 +20,7 @@ still be shared nine times.
 from __future__ import annotations
 
 import re
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -292,7 +293,7 @@ def _convert(loader: Any, node: yaml.Node, at: tuple, path: str, pos: Positions)
         loader.flatten_mapping(node)  # resolves YAML merge keys (<<)
         out: dict[str, Any] = {}
         for key_node, value_node in node.value:
-            key = (loader.construct_object(key_node, deep=True)
+            key = (_construct(loader, key_node, path)
                    if isinstance(key_node, yaml.ScalarNode) else None)
             if not isinstance(key, (str, int, float, bool)) or key is None:
                 raise ConfigError("mapping keys must be plain scalars",
@@ -315,13 +316,23 @@ def _convert(loader: Any, node: yaml.Node, at: tuple, path: str, pos: Positions)
             pos[at + (i,)] = (where, where)
             items.append(_convert(loader, item, at + (i,), path, pos))
         return items
-    value = loader.construct_object(node, deep=True)
+    value = _construct(loader, node, path)
     if not isinstance(value, (str, int, float, bool, type(None))):  # !!binary, !!timestamp
         raise ConfigError(
             f"tag '{node.tag}' is not allowed; only plain YAML data is allowed (text, numbers, "
             "booleans, null, lists and mappings)", _loc(path, node.start_mark),
             ".".join(map(str, at)) or None)
     return value
+
+
+def _construct(loader: Any, node: yaml.Node, path: str) -> Any:
+    """Return a scalar's value; an integer beyond Python's digit limit is a ConfigError."""
+    try:
+        return loader.construct_object(node, deep=True)
+    except ValueError:  # int() of more than sys.get_int_max_str_digits() digits
+        raise ConfigError(f"integer of {len(str(node.value)):,} characters; at most "
+                          f"{sys.get_int_max_str_digits():,} digits", _loc(path, node.start_mark),
+                          None) from None
 
 
 def parse_scalar(text: str, where: Location) -> Any:
