@@ -17,7 +17,7 @@ from hdmf.data_utils import GenericDataChunkIterator
 
 __all__ = ["DatasetRows", "clock", "BLOCK_ROWS"]
 
-#: rows read at once where a whole dataset is scanned (ticks, events)
+#: ticks read at once where /ticks is scanned for its spacing
 BLOCK_ROWS = 1 << 16
 
 

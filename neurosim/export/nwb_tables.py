@@ -15,11 +15,12 @@ from pynwb import NWBFile
 from pynwb.event import EventsTable, TimestampVectorData
 
 from ..trace import Trace, _text
-from .chunks import BLOCK_ROWS
 from .hints import ExportHints, PointsHint
 
 __all__ = ["add_trials", "events_tables", "points_table"]
 
+#: rows of /events read at once (a row holds a fixed-width payload field of about 2 KB)
+EVENT_BLOCK_ROWS = 2048
 #: an events table's own column names (a payload key of that name becomes payload_<key>)
 _EVENT_COLUMNS = frozenset({"id", "timestamp", "duration", "tick", "episode", "payload"})
 
@@ -83,8 +84,8 @@ def _event_rows(tr: Trace) -> dict[str, list[tuple[int, int, str]]]:
     if "events" not in tr._f:
         return out
     ds = tr._ds("events")
-    for lo in range(0, ds.shape[0], BLOCK_ROWS):
-        for r in ds[lo:lo + BLOCK_ROWS]:
+    for lo in range(0, ds.shape[0], EVENT_BLOCK_ROWS):
+        for r in ds[lo:lo + EVENT_BLOCK_ROWS]:
             out.setdefault(_text(r["kind"]), []).append(
                 (int(r["tick"]), int(r["episode"]), _text(r["payload"]) or "null"))
     return out
