@@ -241,3 +241,14 @@ def test_integers_beyond_pythons_digit_limit(write, capsys):
     p = write(f"neurosim: 1\nprocesses:\n  p:\n    groups:\n      a: {{shape: [{big}, {big}]}}\n")
     code, _, err = _validate(p, capsys)
     assert code == 2 and "group 'a' of 1.00e8000 cells needs ~" in err, err
+
+
+def test_long_delays_on_many_cells_are_refused_at_the_delay(write, capsys, monkeypatch):
+    monkeypatch.setenv("NEUROSIM_MEMORY_LIMIT", "1G")  # the rings: 3 x 1001 x 100,000 words
+    p = write("neurosim: 1\nprocesses:\n  p:\n    groups:\n      a: {shape: 100000}\n"
+              "connections:\n  - {source: a, target: a, pattern: one_to_one,\n"
+              "     delay: {type: uniform, value: 1000}}\n")
+    code, _, err = _validate(p, capsys)
+    assert code == 2 and err.startswith(
+        f"{p}:8:13: error: connections.0.delay: the input rings of 100,000 cells × 1001 delay "
+        "slots (connection 'a->a' delays up to 1000 ticks) need ~2.2 GiB"), err

@@ -64,7 +64,8 @@ class Estimate:
         Synapses per connection (an upper bound where the arborization meets a group's edge
         or a probability thins it); a connection whose pattern cannot count is left out.
     parts : dict of (str, str) to int
-        Bytes kept per ``("group" | "connection" | "rings" | "recording", name)``.
+        Bytes kept per ``("group" | "connection" | "rings" | "recording", name)``; the rings'
+        name is the connection of the longest delay ("" if there is no delay).
     expansion : dict of str to int
         Bytes of each connection's expansion while it is built (one at a time).
     """
@@ -73,6 +74,7 @@ class Estimate:
     synapses: dict[str, int] = field(default_factory=dict)
     parts: dict[tuple[str, str], int] = field(default_factory=dict)
     expansion: dict[str, int] = field(default_factory=dict)
+    depth: int = 1  # slots of the input rings: 1 + the longest delay
 
     @property
     def total(self) -> int:
@@ -118,7 +120,7 @@ def _synapses(spec: SystemSpec, c: ConnectionSpec, topo: dict) -> tuple[int, int
         return None  # the build reports it, at its place
     if pairs is None:
         return None
-    home = tgt if arb.params.direction == "PF" else src
+    home = tgt if getattr(arb.params, "direction", "RF") == "PF" else src
     per_pair = int(arb.cls.most_cells(arb.params, home, pat.cls.integral))
     share = arb.cls.kept(arb.params)
     n = pairs * min(per_pair, home.size)  # ints: the counts may be far beyond a float's range
@@ -148,7 +150,7 @@ def estimate(spec: SystemSpec) -> Estimate:
         est.cells[name] = topo[name].size
         words = len(g.neuron_type.cls.all_states()) + 2
         est.parts[("group", name)] = est.cells[name] * words * _WORD
-    depth = 1
+    deepest = ""
     for c in spec.connections:
         if c.source not in topo or c.target not in topo:
             continue
@@ -160,9 +162,9 @@ def estimate(spec: SystemSpec) -> Estimate:
         words = _SYNAPSE_WORDS + len(c.component("synapse").cls.states)
         est.parts[("connection", c.name)] = n * words * _WORD
         est.expansion[c.name] = candidates * _CANDIDATE_BYTES
-        if n:
-            depth = max(depth, _delay_bound(c) + 1)
-    est.parts[("rings", "")] = 3 * depth * sum(est.cells.values()) * _WORD
+        if n and _delay_bound(c) + 1 > est.depth:
+            est.depth, deepest = _delay_bound(c) + 1, c.name
+    est.parts[("rings", deepest)] = 3 * est.depth * sum(est.cells.values()) * _WORD
     row = 0
     for name, states in spec.record.groups.items():
         row += est.cells.get(name, 0) * (1 if isinstance(states, str) else len(states))
@@ -209,16 +211,22 @@ def check_fits(spec: SystemSpec, est: Estimate) -> None:
     Raises
     ------
     BuildError
-        At the YAML place of the largest group or connection, naming it, its count and both
-        estimates in GiB, and how to change the limit.
+        At the YAML place of the largest group or connection (or the delay that makes the
+        input rings the largest part), naming it, its count and both estimates in GiB, and how
+        to change the limit.
     """
     _check_cycle(spec)
     limit, source = available_memory()
     if limit is None or est.total <= limit:
         return
-    parts = [k for k in est.parts if k[0] in ("group", "connection")]
+    parts = [k for k in est.parts if k[0] in ("group", "connection") or k[0] == "rings" and k[1]]
     kind, name = max(parts, key=lambda k: est.needs(*k)) if parts else ("group", "")
-    if kind == "group":
+    if kind == "rings":
+        c = next(c for c in spec.connections if c.name == name)
+        what = (f"the input rings of {_count(sum(est.cells.values()))} cells × {est.depth} "
+                f"delay slots (connection '{name}' delays up to {est.depth - 1} ticks)")
+        path = c._path + ("delay",)
+    elif kind == "group":
         g = spec.groups()[name]
         what = f"group '{name}' of {_count(est.cells[name])} cells"
         path = g._path + ("shape",)
@@ -227,7 +235,8 @@ def check_fits(spec: SystemSpec, est: Estimate) -> None:
         what = f"connection '{name}' of {_count(est.synapses[name])} synapses"
         path = c._path
     raise BuildError(
-        f"{what} needs ~{_gib(est.needs(kind, name))}; the system needs ~{_gib(est.total)} "
+        f"{what} need{'' if kind == 'rings' else 's'} ~{_gib(est.needs(kind, name))}; the "
+        f"system needs ~{_gib(est.total)} "
         f"in all, more than the {_gib(limit)} of {source} (set {LIMIT_ENV} to change the "
         "limit)", *spec.at(path))
 
