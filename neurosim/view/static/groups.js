@@ -53,7 +53,13 @@ export class GroupCard {
 
     this.timeCanvas = el("canvas", { class: "time" }, card);
     this.spaceCanvas = el("canvas", { class: "space" }, card);
-    const hover = el("div", { class: "hint readout", text: "paint cells here to choose them" }, card);
+    const under = el("div", { class: "row" }, card);
+    const hover = el("span", { class: "hint readout", text: "paint cells here to choose them" }, under);
+    const plotPainted = el("button", { class: "small", text: "time plot of the painted cells" }, under);
+    plotPainted.onclick = () => {
+      this.cellsIn.value = [...this.space.painted].sort((a, b) => a - b).join(" ");
+      fresh();
+    };
     const [nx, ny] = group.shape;
     const cw = Math.min(28, Math.max(2, (card.clientWidth - 90) / nx));
     this.spaceCanvas.style.height = `${Math.round(Math.min(320, Math.max(72, ny * Math.min(28, Math.max(cw, 10)) + 12)))}px`;

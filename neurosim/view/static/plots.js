@@ -131,9 +131,11 @@ export class TimePlot {
     });
     if (this.cells) {
       ctx.textAlign = "left";
+      ctx.fillStyle = "rgba(255, 255, 255, 0.8)";
+      ctx.fillRect(L + 2, 8, Math.min(pw - 4, this.cells.length * 52 + 6), 14);
       this.cells.forEach((c, k) => {
         ctx.fillStyle = LINE_COLOURS[k % LINE_COLOURS.length];
-        ctx.fillText(`cell ${c}`, L + 6 + k * 52, 18);
+        ctx.fillText(`cell ${c}`, L + 6 + k * 52, 19);
       });
     }
   }
