@@ -92,6 +92,15 @@ def end_group(proc):
     proc.wait(timeout=WAIT)
 
 
+def kill_a_worker_in_a_run(proc, out):
+    """SIGKILL the worker (under the sweep ``proc``) that is writing a run; return the run."""
+    sweeper = psutil.Process(proc.pid)
+    worker = wait_for("a worker writing a run", lambda: holder(sweeper, attempts_in_progress(out)))
+    victim = next(Path(f.path) for f in worker.open_files() if f.path.endswith(".part"))
+    worker.send_signal(signal.SIGKILL)
+    return victim.name.split(".h5.")[0]
+
+
 def sweep_command(system, out, *extra):
     return [NEUROSIM, "sweep", str(system), "--seeds", "0:3", "--set", LONG, "--workers", "2",
             "-o", str(out), *extra]
@@ -103,12 +112,7 @@ def test_worker_killed_in_a_run_is_retried_and_the_summary_shows_it_once(system,
     proc = subprocess.Popen(sweep_command(system, out), start_new_session=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        sweeper = psutil.Process(proc.pid)
-        parts, worker = wait_for("a worker writing a run", lambda: (
-            (p := attempts_in_progress(out)) and (w := holder(sweeper, p)) and (p, w)))
-        victim = next(p for p in parts if any(f.path == str(p) for f in worker.open_files()))
-        name = victim.name.split(".h5.")[0]
-        worker.send_signal(signal.SIGKILL)
+        name = kill_a_worker_in_a_run(proc, out)
         stdout, stderr = proc.communicate(timeout=WAIT)
     finally:
         end_group(proc)
@@ -132,12 +136,7 @@ def test_worker_deaths_beyond_the_limit_fail_the_run_and_the_others_finish(syste
     proc = subprocess.Popen(sweep_command(system, out), start_new_session=True, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        sweeper = psutil.Process(proc.pid)
-        parts, worker = wait_for("a worker writing a run", lambda: (
-            (p := attempts_in_progress(out)) and (w := holder(sweeper, p)) and (p, w)))
-        victim = next(p for p in parts if any(f.path == str(p) for f in worker.open_files()))
-        name = victim.name.split(".h5.")[0]
-        worker.send_signal(signal.SIGKILL)
+        name = kill_a_worker_in_a_run(proc, out)
         stdout, stderr = proc.communicate(timeout=WAIT)
     finally:
         end_group(proc)
@@ -155,7 +154,7 @@ def test_killed_sweep_resumes_without_redoing_finished_runs(system, tmp_path):
     command = sweep_command(system, out)
     command[command.index("0:3")] = "0:4"
     proc = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.DEVNULL)
     try:
         def midway():  # two runs finished (their rows written) and another one being written
             summary = summary_of(out)

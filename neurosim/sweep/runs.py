@@ -114,18 +114,19 @@ def run_one(path: str, seed: int, overrides: list[str], out: str) -> dict[str, A
     except (Exception, SystemExit) as exc:  # e.g. a plugin calling sys.exit()
         status, error = "failed", error_message(exc)
     wall = time.perf_counter() - t0
-    info = _trace_info(part) if part.exists() else {}
-    if part.exists():
+    made = part.exists()
+    info = _trace_info(part) if made else {}
+    if made:
         os.replace(part, final)
-    elif status == "failed":  # no trace: a stale one from an earlier sweep would mislead
-        final.unlink(missing_ok=True)
+    # without a trace of its own the attempt leaves NAME.h5 alone: it may be another attempt's
+    # (this one's file removed by a restarted sweep), and an earlier sweep's is not listed
     if status == "complete" and info.get("status") != "complete":
         status, error = "failed", f"trace not complete (status {info.get('status')!r})"
     return {"status": status, "error": error, "wall_time": round(wall, 4),
             "ticks_run": info.get("ticks_run"),
             "episodes": info.get("episodes", {"count": 0, "outcomes": {}}),
             "started": started, "finished": _now(),
-            "trace": final.name if final.exists() else None}
+            "trace": final.name if made else None}
 
 
 def _validate(path: str, runs: list[dict], seed: int) -> dict[int, Any]:
