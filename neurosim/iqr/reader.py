@@ -29,8 +29,10 @@ def parse_xml(path: Path, shown: str) -> tuple[ET.Element, dict[ET.Element, tupl
     """
     raw = read_bytes(path, "an IQR system file", Location(shown))
     parser = expat.ParserCreate()
+    parser.buffer_text = True  # one call per run of text, not one per line or entity
     where: dict[ET.Element, tuple[int, int]] = {}
     stack: list[ET.Element] = []
+    texts: list[list[str]] = []  # the text of each open element, in pieces
     roots: list[ET.Element] = []
 
     def start(tag: str, attrib: dict[str, str]) -> None:
@@ -38,14 +40,20 @@ def parse_xml(path: Path, shown: str) -> tuple[ET.Element, dict[ET.Element, tupl
         where[el] = (parser.CurrentLineNumber, parser.CurrentColumnNumber + 1)
         (stack[-1].append(el) if stack else roots.append(el))
         stack.append(el)
+        texts.append([])
 
     def end(tag: str) -> None:
+        pieces = texts.pop()
+        if pieces:
+            stack[-1].text = "".join(pieces)
         stack.pop()
 
     def text(data: str) -> None:
-        if stack:
-            el = stack[-1]
-            el.text = (el.text or "") + data
+        # joined once at the end: adding each piece to a string was quadratic, and an
+        # entity expanding to millions of pieces (a billion laughs) ran for minutes
+        # before expat's amplification limit stopped it
+        if texts:
+            texts[-1].append(data)
 
     parser.StartElementHandler = start
     parser.EndElementHandler = end
