@@ -191,7 +191,8 @@ def test_malformed_and_unknown_messages_are_answered_and_change_nothing() -> Non
                json.dumps({"cmd": "clamp", "group": "ring", "cells": [[99, 0]]}),
                json.dumps({"cmd": "unclamp", "clamp_id": 7}),
                json.dumps({"cmd": "subscribe", "fields": ["groups/ring/nope"]}),
-               json.dumps({"cmd": "seek", "tick": 0})]
+               json.dumps({"cmd": "seek", "tick": 0}), "[" * 100_000,
+               json.dumps({"cmd": "clamp", "group": "ring", "value": float("nan")})]
         for text in bad:
             reply = p.send(text)
             assert reply["type"] == "reply" and reply["ok"] is False and reply["error"], text
@@ -235,6 +236,16 @@ def test_frames_carry_the_subscribed_fields() -> None:
             "groups/ring/act": [24, 1], "groups/pool/act": [1, 1]}
         ring = s.built.groups["ring"].states["act"]
         assert np.array_equal(fields["groups/ring/act"], ring.astype(np.float32))
+
+
+def test_stopping_the_server_closes_the_recording(tmp_path: Path) -> None:
+    out = tmp_path / "part.h5"
+    with page() as (p, s, _):
+        p.ok(cmd="record", on=True, path=str(out))
+        p.ok(cmd="step", n=12)
+        assert p.status()["recording"] == str(out)
+    with Trace(out) as tr:  # the page context stopped the session, as Ctrl-C does
+        assert tr.attrs["status"] == "stopped" and len(tr) == 12
 
 
 def test_live_run_without_changes_equals_run(tmp_path: Path) -> None:

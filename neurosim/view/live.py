@@ -250,6 +250,8 @@ class LiveSession(Session):
             raise CommandError("'value' must be a number or a list of numbers") from None
         if value.ndim > 1 or (value.ndim == 1 and value.size != n) or value.dtype.kind != "f":
             raise CommandError(f"'value' must be a number or a list of {n} numbers")
+        if not np.isfinite(value).all():
+            raise CommandError("'value' must be finite")
         ticks = msg.get("ticks")
         if ticks is not None and (not isinstance(ticks, int) or isinstance(ticks, bool)
                                   or ticks < 1):

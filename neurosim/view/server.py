@@ -173,7 +173,7 @@ async def _answer(message: Mapping[str, Any], client: _Client, session: Session)
         return reply
     try:
         msg = json.loads(text)
-    except ValueError as exc:
+    except (ValueError, RecursionError) as exc:  # RecursionError: nested too deep
         reply["error"] = f"not JSON: {exc}"
         return reply
     if not isinstance(msg, dict):

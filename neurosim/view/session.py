@@ -156,7 +156,7 @@ class Session:
     def _step(self, n: int) -> int:
         """Run exactly ``n`` ticks (fewer when the run ends); return how many ran."""
         done = 0
-        while done < n and not self.finished:
+        while done < n and not self.finished and not self._stop.is_set():
             done += self._advance(min(n - done, MAX_CHUNK))
         return done
 
