@@ -498,3 +498,36 @@ def test_reliability_bounded_and_answer_is_a_distribution(events, rule, weight, 
                 assert np.isfinite(ans.density).all() and (ans.density >= 0).all()
                 assert ans.density.sum() == pytest.approx(1, abs=1e-6)
                 assert sum(c.weight for c in ans.components) == pytest.approx(1)
+
+
+def test_a_missing_verdict_is_undone_when_the_landmark_is_seen_in_place_that_run():
+    m = ContextualMemory()
+    known(m)  # identity 0 expected at (1, 1)
+    m.start_run(m.run + 1)
+    m.r[0] = 0.8
+    r_in, r_out = m.p.missing_radius * m.p.r_det, m.p.r_det + m.p.hysteresis
+    m.check_missing((1.0 + 0.9 * r_in, 1.0), tick=10)  # came near p_exp ...
+    (miss,) = m.check_missing((1.0 + r_out + 0.01, 1.0), tick=11)  # ... and left unseen
+    assert miss.missing and m.reliability(0) == pytest.approx(0.8 * math.exp(-2))
+    res = encounter_at(m, [1.0, 1.0], tick=20)  # there after all (e.g. its channel blocked)
+    assert res.retracted and not res.low_confidence
+    assert res.r_after == pytest.approx(1.0)  # 0.8 restored, then the run's confirmation
+    m.start_run(m.run + 1)  # a verdict of an earlier run stands
+    m.check_missing((1.0 + 0.9 * r_in, 1.0), tick=30)
+    assert len(m.check_missing((1.0 + r_out + 0.01, 1.0), tick=31)) == 1
+    m.start_run(m.run + 1)
+    later = encounter_at(m, [1.0, 1.0], tick=40)
+    assert not later.retracted and later.r_after == pytest.approx(math.exp(-2) + 0.2)
+
+
+def test_a_landmark_confirmed_in_a_run_is_not_missing_in_that_run():
+    m = ContextualMemory()
+    known(m)
+    m.start_run(m.run + 1)
+    assert not encounter_at(m, [1.0, 1.0], tick=5).violation
+    r_in, r_out = m.p.missing_radius * m.p.r_det, m.p.r_det + m.p.hysteresis
+    m.check_missing((1.0 + 0.9 * r_in, 1.0), tick=10)
+    assert m.check_missing((1.0 + r_out + 0.01, 1.0), tick=11) == []
+    m.start_run(m.run + 1)
+    m.check_missing((1.0 + 0.9 * r_in, 1.0), tick=20)
+    assert len(m.check_missing((1.0 + r_out + 0.01, 1.0), tick=21)) == 1

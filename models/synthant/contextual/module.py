@@ -303,7 +303,7 @@ class Contextual(Module):
         self.ctx.emit("encounter", id=k, label=self.labels[k], d=res.d, r_before=res.r_before,
                       r_after=res.r_after, x=float(p_obs[0]), y=float(p_obs[1]),
                       range=e.range, bearing=e.bearing, stored=res.stored,
-                      new=res.new_identity)
+                      new=res.new_identity, retracted=res.retracted)
         if res.violation or res.low_confidence:
             self.ctx.emit("violation", id=k, label=self.labels[k],
                           cause="low_confidence" if res.low_confidence else "displaced",

@@ -130,6 +130,9 @@ class EncounterResult:
         The high-intensity violation of a missing expected landmark (F2-F4).
     duplicate_event : bool
         The same event was reported again (same identity and tick): nothing was updated.
+    retracted : bool
+        The identity had been found missing in this run and is now seen where memory expects
+        it: the missing verdict's decay was undone before this confirmation.
     """
 
     identity: int
@@ -143,6 +146,7 @@ class EncounterResult:
     low_confidence: bool = False
     missing: bool = False
     duplicate_event: bool = False
+    retracted: bool = False
 
 
 @dataclass(frozen=True)

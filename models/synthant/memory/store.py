@@ -49,6 +49,7 @@ class ContextualMemory:
         self._mean_r: tuple[tuple[float, ...], float] = ((), 1.0)  # r values -> their mean
         self._missing_fired: set[int] = set()  # F3: identities reported missing this run
         self._confirmed: set[int] = set()  # identities confirmed this run (``confirm: per_run``)
+        self._missing_r: dict[int, float] = {}  # r before this run's missing verdict, per id
         self._approach: dict[int, bool] = {}  # F2: identity → perceived during current approach
         self._last_event: tuple[int, int] | None = None
         self._last_result: EncounterResult | None = None
@@ -63,6 +64,7 @@ class ContextualMemory:
         self.stm.clear()
         self._missing_fired.clear()
         self._confirmed.clear()
+        self._missing_r.clear()
         self._approach.clear()
         self._last_event = None
         self._last_result = None
@@ -187,8 +189,17 @@ class ContextualMemory:
         if new:
             self.r[identity] = 1.0  # first encounter: learning, o = 1 (Rule B: n = 1)
             self.n[identity] = 1
+        retracted = False
         if expected is not None:
             d = min(1.0, float(np.hypot(*(p_obs - expected))) / self.p.diagonal)
+            if d <= self.p.d_thr and identity in self._missing_r:
+                # found where memory expects it after all (e.g. its hue channel was blocked
+                # while the robot passed): a landmark does not move within a run, so this
+                # run's missing verdict was wrong and its decay is undone
+                self.r[identity] = self._missing_r.pop(identity)
+                retracted = True
+        r_seen = self.reliability(identity)  # what the landmark is trusted at as it is seen
+        if d is not None:
             r_after = self._update(identity, d)
         else:
             r_after = self.reliability(identity)
@@ -202,7 +213,8 @@ class ContextualMemory:
                                     p_obs, self.run, int(tick)))
         res = EncounterResult(identity, d, r_before, r_after, expected, new_identity=new,
                               stored=stored, violation=d is not None and d > self.p.d_thr,
-                              low_confidence=(not new) and r_before < self.p.r_low)
+                              low_confidence=(not new) and r_seen < self.p.r_low,
+                              retracted=retracted)
         self._last_event, self._last_result = (identity, int(tick)), res
         return res
 
@@ -238,9 +250,11 @@ class ContextualMemory:
                     self._approach[ident] = True
                 if dist > r_out:
                     seen = self._approach.pop(ident)
-                    if not seen and ident not in self._missing_fired:
+                    # one confirmed this run is where memory expects it: not missing
+                    if not seen and ident not in self._missing_fired | self._confirmed:
                         self._missing_fired.add(ident)
                         r_before = self.reliability(ident)
+                        self._missing_r[ident] = r_before
                         r_after = self._update(ident, 1.0)
                         out.append(EncounterResult(ident, 1.0, r_before, r_after, pexp,
                                                    violation=True, missing=True))
@@ -461,6 +475,7 @@ class ContextualMemory:
             "r": dict(self.r), "n": dict(self.n), "t_ret": dict(self.t_ret),
             "missing_fired": sorted(self._missing_fired),
             "confirmed": sorted(self._confirmed),
+            "missing_r": dict(self._missing_r),
             "approach": dict(self._approach),
             "last_event": self._last_event,
             "last_result": None if self._last_result is None else vars(self._last_result).copy(),
@@ -485,6 +500,7 @@ class ContextualMemory:
         m.t_ret = {int(k): int(v) for k, v in state["t_ret"].items()}
         m._missing_fired = set(int(i) for i in state["missing_fired"])
         m._confirmed = set(int(i) for i in state.get("confirmed", ()))
+        m._missing_r = {int(i): float(r) for i, r in state.get("missing_r", {}).items()}
         m._approach = {int(k): bool(v) for k, v in state["approach"].items()}
         m._last_event = None if state["last_event"] is None else tuple(state["last_event"])
         lr = state["last_result"]
