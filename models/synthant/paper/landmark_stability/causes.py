@@ -15,7 +15,8 @@ test runs did to it, in this order of precedence:
   (the new position happened to lie within d_thr of the stored one);
 * **met but never compared (no stored sequence holds it)**: its expected position comes from
   the stored sequences (eq. 12's d is undefined without one), e.g. it was first met in a run
-  that timed out, and no later run stored it: r stays 1;
+  that stored no sequence at its goal (:func:`unstored_runs`) and no later run stored it:
+  r stays 1;
 * **first met in the test phase**: a landmark new in a test run starts at r = 1;
 * **too few violations**: r fell at every displaced meeting, but it was met displaced too
   rarely (or by too little) to fall below the threshold.
@@ -116,7 +117,7 @@ def landmark_cause(m: dict[str, Any], events: list[dict[str, Any]], d_thr: float
     events : list of dict
         Encounter and missing events of the test runs (episode >= ``n_train``).
     d_thr : float
-        The memory's discrepancy threshold (m).
+        The memory's discrepancy threshold (eq. 12's d is a fraction of the arena's diagonal).
     label : str
         The landmark.
     unstored : frozenset of int
