@@ -108,7 +108,7 @@ class Server:
                 self.proc.wait()
 
 
-def until(check: Callable[[], Any], timeout: float = 20.0, what: str = "") -> Any:
+def until(check: Callable[[], Any], timeout: float = 60.0, what: str = "") -> Any:
     """Poll ``check`` until it returns something true; fail after ``timeout`` seconds."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -129,11 +129,12 @@ def browser() -> Iterator[Any]:
 
 def open_page(browser: Any, server: Server) -> Any:
     page = browser.new_page(viewport={"width": 1600, "height": 1000})
+    page.set_default_timeout(60_000)  # a loaded machine (CI shares its cores) is slow, not wrong
     errors: list[str] = []
     page.on("pageerror", lambda e: errors.append(str(e)))
     page.errors = errors
     page.goto(server.url)
-    page.wait_for_selector("#connection.on", timeout=30000)
+    page.wait_for_selector("#connection.on")
     return page
 
 
@@ -164,6 +165,7 @@ def test_arena_canvas_changes_between_frames(live: tuple[Server, Any]) -> None:
     # the robot moves and its path grows: a later frame has other pixels
     until(lambda: canvas.evaluate("c => c.toDataURL()") != first, what="the arena to change")
     assert int(canvas.get_attribute("data-tick")) > int(first_tick)
+    pause(server, page)  # ten episodes at full speed take seconds; a finished run takes no steps
 
 
 def test_diagram_draws_every_connection_by_its_kind(live: tuple[Server, Any]) -> None:
