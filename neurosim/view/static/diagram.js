@@ -105,10 +105,11 @@ function route(a, b) {
 }
 
 /**
- * Draw `system` (the /api/system JSON) into the <svg> `svg`. `onGroup(name)` is called when a
- * group is clicked. Returns {select(name)}, to mark a group chosen elsewhere.
+ * Draw `system` (the /api/system JSON) into the <svg> `svg`; groups none of whose states are
+ * in `fields` (a replay's trace did not record them) are drawn faint. `onGroup(name)` is called
+ * when a group is clicked. Returns {select(name)}, to mark a group chosen elsewhere.
  */
-export function drawDiagram(svg, system, onGroup) {
+export function drawDiagram(svg, system, fields, onGroup) {
   svg.replaceChildren();
   markers(svg);
   // two columns of processes keep the chips' names legible in the page's left column
@@ -150,16 +151,17 @@ export function drawDiagram(svg, system, onGroup) {
     for (const p of byGroup.get(name) || []) p.classList.toggle("lit", on);
   };
   for (const [name, { x, y }] of chips) {
-    const g = el("g", { class: "group", "data-group": name }, svg);
+    const gi = info.get(name);
+    const seen = gi ? gi.states.some((s) => fields.has(`groups/${name}/${s}`)) : false;
+    const g = el("g", { class: seen ? "group" : "group unrecorded", "data-group": name }, svg);
     el("rect", { x, y, width: CHIP_W, height: CHIP_H, rx: 3 }, g);
     const t = el("text", { x: x + 5, y: y + 13 }, g);
-    const gi = info.get(name);
     const shape = gi ? gi.shape.join("x") : "";
     t.textContent = name.length > 15 ? `${name.slice(0, 14)}…` : name;
     const s = el("text", { x: x + CHIP_W - 4, y: y + 13, class: "shape" }, g);
     s.textContent = shape;
     const tip = el("title", {}, g);
-    tip.textContent = gi ? `${name}: ${gi.type}, ${shape}` : name;
+    tip.textContent = (gi ? `${name}: ${gi.type}, ${shape}` : name) + (seen ? "" : " (not recorded)");
     g.addEventListener("mouseenter", () => light(name, true));
     g.addEventListener("mouseleave", () => light(name, name === selected));
     g.addEventListener("click", () => onGroup(name));

@@ -24,7 +24,8 @@ export class GroupCard {
   /**
    * @param {HTMLElement} container  where the card goes (first)
    * @param {object} group  the group's entry of /api/system "groups"
-   * @param {object} app  {conn, live, dt, onClose(card), onFieldsChanged(): subscribe again}
+   * @param {object} app  {conn, live, dt, fields: the set of subscribable field names,
+   *   onClose(card), onFieldsChanged(): subscribe again}
    */
   constructor(container, group, app) {
     this.group = group;
@@ -41,8 +42,12 @@ export class GroupCard {
     const row = el("div", { class: "row" }, card);
     const lab = el("label", { text: "state " }, row);
     this.stateSel = el("select", { "aria-label": "state" }, lab);
-    for (const s of group.states) el("option", { value: s, text: s }, this.stateSel);
-    this.stateSel.value = group.states.includes("act") ? "act" : group.states[0];
+    // the states the server can send: all of them live, the recorded ones in a replay
+    const states = group.states.filter((s) => app.fields.has(`groups/${group.name}/${s}`));
+    for (const s of states) el("option", { value: s, text: s }, this.stateSel);
+    this.stateSel.value = states.includes("act") ? "act" : states[0] ?? "";
+    const none = states.length ? null
+      : el("p", { class: "hint", text: "This trace recorded no state of this group." }, card);
     const cl = el("label", { text: "time plot of " }, row);
     this.cellsIn = el("input", {
       type: "text", placeholder: "group mean, or cells: 0 3 5", size: 18, "aria-label": "cells",
@@ -60,6 +65,7 @@ export class GroupCard {
       this.cellsIn.value = [...this.space.painted].sort((a, b) => a - b).join(" ");
       fresh();
     };
+    if (none) for (const n of [row, this.timeCanvas, this.spaceCanvas, under]) n.hidden = true;
     const [nx, ny] = group.shape;
     const cw = Math.min(28, Math.max(2, (card.clientWidth - 90) / nx));
     this.spaceCanvas.style.height = `${Math.round(Math.min(320, Math.max(72, ny * Math.min(28, Math.max(cw, 10)) + 12)))}px`;

@@ -36,7 +36,9 @@ async function main() {
   let refreshParams = null;
   let version;
   const subscribe = () => {
-    const fields = [...new Set([...cards.values()].map((c) => c.field))];
+    // only what the server offers (a replay's unrecorded group has no field to ask for)
+    const fields = [...new Set([...cards.values()].map((c) => c.field))]
+      .filter((f) => app.fields.has(f));
     command(conn, { cmd: "subscribe", fields });
   };
   const conn = new Connection({
@@ -71,7 +73,7 @@ async function main() {
   const controls = new Controls(conn, system);
 
   const app = {
-    conn, live, dt: system.dt,
+    conn, live, dt: system.dt, fields: new Set((system.fields || []).map((f) => f.name)),
     onClose: (card) => {
       cards.delete(card.group.name);
       $("plots-hint").hidden = cards.size > 0;
@@ -79,7 +81,7 @@ async function main() {
     },
     onFieldsChanged: () => { if (conn.ws?.readyState === WebSocket.OPEN) subscribe(); },
   };
-  const diagram = drawDiagram($("diagram"), system, (name) => {
+  const diagram = drawDiagram($("diagram"), system, app.fields, (name) => {
     diagram.select(name);
     if (cards.has(name)) {
       cards.get(name).node.scrollIntoView({ block: "nearest" });
