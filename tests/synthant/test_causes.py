@@ -92,6 +92,18 @@ def test_a2_classes_from_what_the_test_runs_did_to_each_landmark():
     assert ca.TOO_FEW in ct.kinds(got["a2_ratio"])
 
 
+def test_a_missing_verdict_retracted_in_its_run_is_neither_a_violation_nor_a_confirmation():
+    rec = _a_record({"L2": 0.8})
+    seen = _enc(12, "L2", 0.01, 0.1, 0.8) | {"tick": 13000}
+    seen["payload"]["retracted"] = True  # r 0.8 -> 0.1 at the verdict, back to 0.8
+    ev = [_enc(11, "L2", 0.1, 1.0, 0.8), _miss(12, "L2", 0.8, 0.1), seen]
+    assert ca.without_retracted(ev) == [ev[0], seen | {"payload": seen["payload"] | {
+        "r_before": 0.8}}]
+    got = ca.explain(rec, ev, D_THR)["a2"]
+    assert got == ct.cause(ca.TOO_FEW, "L2 (1 violating meeting in 2 of 10 test runs, "
+                           "largest d = 0.10, r = 0.80)")
+
+
 def test_a1_l10_lowered_and_readout_classes():
     rec = _a_record({"L10": 0.5, "L3": 0.7})
     rec["r_per_run"][9][9] = 1.0  # L10 at 1 after the training

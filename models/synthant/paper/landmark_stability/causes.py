@@ -100,6 +100,26 @@ def unstored_runs(legs: list[Path]) -> frozenset[int]:
     return frozenset(out)
 
 
+def without_retracted(events: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Return ``events`` without the missing verdicts a later encounter of the run retracted.
+
+    A landmark seen where memory expects it after being found missing in the same run has
+    its decay undone (encounter payload ``retracted``); that encounter then counts from the
+    r before the verdict, so the undoing is not taken for a confirmation.
+    """
+    out: list[dict[str, Any]] = []
+    for e in events:
+        p = e["payload"]
+        if e["kind"] == "encounter" and p.get("retracted"):
+            k = next((i for i in range(len(out) - 1, -1, -1) if out[i]["kind"] == "missing"
+                      and out[i]["episode"] == e["episode"]
+                      and out[i]["payload"].get("label") == p.get("label")), None)
+            if k is not None:
+                e = {**e, "payload": {**p, "r_before": out.pop(k)["payload"]["r_before"]}}
+        out.append(e)
+    return out
+
+
 def _first_run(m: dict[str, Any], label: str) -> int | None:
     """Return the first run (1-based) after which ``label`` had an r (was met), or None."""
     j = m["landmark_ids"].index(label)
@@ -123,7 +143,7 @@ def landmark_cause(m: dict[str, Any], events: list[dict[str, Any]], d_thr: float
     unstored : frozenset of int
         Runs (1-based) that reached the feeder without storing a sequence (:func:`unstored_runs`).
     """
-    mine = [e for e in events if e["payload"].get("label") == label]
+    mine = without_retracted([e for e in events if e["payload"].get("label") == label])
     r = _r(m, label)
     n_test = m["n_test"]
     first = _first_run(m, label)
@@ -179,7 +199,7 @@ def landmark_cause(m: dict[str, Any], events: list[dict[str, Any]], d_thr: float
 
 def _l10(m: dict[str, Any], events: list[dict[str, Any]], d_thr: float) -> str:
     """Why L10 ended below 0.8: its missing checks and displaced meetings."""
-    mine = [e for e in events if e["payload"].get("label") == STABLE]
+    mine = without_retracted([e for e in events if e["payload"].get("label") == STABLE])
     miss = [e for e in mine if e["kind"] == "missing"]
     far = [e for e in mine if e["kind"] == "encounter" and e["payload"]["d"] is not None
            and e["payload"]["d"] > d_thr]
