@@ -77,6 +77,7 @@ def check_references(spec: SystemSpec, errors: list[ConfigError]) -> None:
         path = ("record", "groups", gname)
         if _ref(spec, gname, path, groups, "group", errors):
             allowed = groups[gname].neuron_type.cls.all_states()
+            _once(states, path, spec, errors)
             for j, st in enumerate([states] if isinstance(states, str) else states):
                 if st not in allowed:
                     errors.append(ConfigError(
@@ -88,6 +89,7 @@ def check_references(spec: SystemSpec, errors: list[ConfigError]) -> None:
         path = ("record", "connections", cname)
         if _ref(spec, cname, path, conns, "connection", errors):
             syn = conns[cname]._c["synapse"]
+            _once(states, path, spec, errors)
             for j, st in enumerate([states] if isinstance(states, str) else states):
                 if st not in syn.cls.states:
                     errors.append(ConfigError(
@@ -103,6 +105,17 @@ def check_references(spec: SystemSpec, errors: list[ConfigError]) -> None:
     modules = {p: proc.module for p, proc in spec.processes.items() if proc.module is not None}
     for j, mname in enumerate(spec.record.modules or []):
         _ref(spec, mname, ("record", "modules", j), modules, "process with a module", errors)
+    _once(spec.record.modules or [], ("record", "modules"), spec, errors)
+
+
+def _once(states: list[str] | str, path: KeyPath, spec: SystemSpec,
+          errors: list[ConfigError]) -> None:
+    """Refuse a state (or module) listed twice: it would be recorded twice, refused mid-build."""
+    if isinstance(states, list):
+        for j, st in enumerate(states):
+            if st in states[:j]:
+                errors.append(ConfigError(f"'{st}' is listed twice",
+                                          spec.where(path + (j,)), ".".join(map(str, path))))
 
 
 def _size(g: GroupSpec) -> int:

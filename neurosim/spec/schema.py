@@ -179,7 +179,8 @@ class SystemSpec(Strict):
     doc: str = ""
     dt: Annotated[float, Field(gt=0)] = 1 / 30
     ticks: PosInt | None = None
-    seed: NonNegInt = 0
+    #: at most 2**64 - 1: the trace stores it as a 64-bit unsigned integer
+    seed: Annotated[int, Field(ge=0, lt=2**64)] = 0
     #: the tick's backend (docs/design.md §3); None: compiled when numba imports, else numpy
     backend: Literal["numpy", "compiled"] | None = None
     #: threads for the compiled backend's large connections (rows split; same results)
