@@ -133,7 +133,7 @@ class Edits:
         """
         data = copy.deepcopy(self._data)
         pos = dict(self._pos)
-        for path, value in self.overrides.items():
+        for path, value in list(self.overrides.items()):  # /api/yaml reads it from another thread
             if not live_only or self.params[path].live:
                 self._apply(data, pos, path, value)
         if stimuli:
