@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from synthant.memory import AnswerGrid, MemoryParams, components_from, mixture_density
 from synthant.paper import landmark_stability as ls
+from synthant.paper.landmark_stability import plotting
 from synthant.paper.stats import criterion, skewness
 
 MP = MemoryParams()
@@ -131,3 +132,22 @@ def test_quick_reproduction_writes_results_and_figures(root, tmp_path):
     # a second call finds every seed done and only rewrites the results
     subprocess.run(cmd, check=True, cwd=root)
     assert json.loads((out / "results.json").read_text())["runs_this_call"] == 0
+
+
+def test_table1_beside_the_papers():
+    seeds = []
+    for s, r_unstable in ((1, [0.05] * 9), (2, [0.5] + [0.01] * 8)):
+        m = _seed(0.9, r_unstable)
+        m["seed"] = s
+        m["readouts"]["C"]["table"] = [
+            {"id": f"L{j}", "distance": 2.0 + j / 10, "angle_deg": 30.0 + j, "r": m["r_final"][
+                f"L{j}"], "t_ret": 20} for j in range(1, 11)]
+        seeds.append(m)
+    text = plotting.table1_markdown(seeds, 2)
+    rows = [line.split(" | ") for line in text.splitlines() if line.startswith("| L")]
+    assert [r[0] for r in rows] == [f"| L{j}" for j in range(1, 11)]
+    l1, l10 = rows[0], rows[9]
+    assert l1[1:5] == ["5.1", "181.5", "0.019569", "10"]  # the paper's
+    assert l1[5:9] == ["2.10", "31.0", "0.5", "20"]  # seed 2's readout C
+    assert l1[9:] == ["0.275", "50% |"]  # median of 0.05 and 0.5; one seed of two below 0.3
+    assert l10[3] == "0.9" and l10[7] == "0.9" and l10[10] == "0% |"

@@ -1,4 +1,4 @@
-"""Experiment (a) figures: Table I (CSV), the Fig. 6 surfaces, skewness and reliability."""
+"""Experiment (a) figures: Table I (CSV; beside the paper's), Fig. 6 surfaces and skewness, r."""
 
 from __future__ import annotations
 
@@ -16,6 +16,47 @@ from .protocol import STABLE
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+
+
+#: the paper's Table I (landmark, Distance, Angle in degrees, r^seg, t^ret); its distance unit is
+#: not stated, and its landmarks stood elsewhere than any seed's, so only the pattern compares
+PAPER_TABLE1 = (
+    (1, 5.1, 181.5, 0.019569, 10), (2, 2.5, 220.3, 0.09090, 5), (3, 3.3, 94.6, 0.03333, 3),
+    (4, 1.1, 144.4, 0.04, 4), (5, 2.4, 124.6, 0.06666, 5), (6, 3.5, 91.0, 0.04348, 6),
+    (7, 3.5, 55.9, 0.05263, 7), (8, 4.2, 64.1, 0.04762, 1), (9, 5.7, 44.1, 0.05263, 3),
+    (10, 9.1, 35.2, 0.9, 9),
+)
+
+
+def table1_markdown(per_seed: list[dict[str, Any]], seed: int) -> str:
+    """Return the paper's Table I beside readout C of ``seed``, and r over all seeds (markdown).
+
+    Our Distance and Angle are the nest→feeder estimate V_L (m, degrees) as the paper's are
+    (docs/model.md §4.1); our t_ret is the last run that met the landmark (runs 1-20, the
+    paper's runs are not numbered the same way).
+    """
+    m = next(x for x in per_seed if x["seed"] == seed)
+    ours = {row["id"]: row for row in m["readouts"]["C"]["table"]}
+    lines = [f"Table I, the paper's and ours (readout C of seed {seed}, the median seed of "
+             f"Fig. 6; {len(per_seed)} seeds for the last two columns)", "",
+             "| landmark | paper: distance | angle | r | t_ret | ours: distance (m) | angle | r "
+             "| t_ret | median r, all seeds | share of seeds with r < 0.3 |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for lm, dist, ang, r, t in PAPER_TABLE1:
+        name = f"L{lm}"
+        o = ours.get(name, {})
+        rs = [x["r_final"][name] for x in per_seed if x["r_final"].get(name) is not None]
+        low = sum(v < 0.3 for v in rs) / len(rs) if rs else math.nan
+
+        def f(v: Any, fmt: str) -> str:
+            return "—" if v is None or (isinstance(v, float) and not math.isfinite(v)) \
+                else format(v, fmt)
+
+        med = float(np.median(rs)) if rs else None
+        lines.append(f"| {name} | {dist} | {ang} | {r} | {t} | {f(o.get('distance'), '.2f')} "
+                     f"| {f(o.get('angle_deg'), '.1f')} | {f(o.get('r'), '.3g')} "
+                     f"| {f(o.get('t_ret'), '.0f')} | {f(med, '.3g')} | {f(low, '.0%')} |")
+    return "\n".join(lines) + "\n"
 
 
 def table_rows(per_seed: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -54,6 +95,8 @@ def figures(per_seed: list[dict[str, Any]], outdir: str | Path) -> list[Path]:
             and all(Path(p).exists() for p in m.get("traces", []))]
     if done:
         m = sorted(done, key=lambda m: readout_value(m, "C", "skew_peaks"))[len(done) // 2]
+        (out / "table1.md").write_text(table1_markdown(per_seed, m["seed"]))
+        paths.append(out / "table1.md")
         legs = episode_rows([Path(p) for p in m["traces"]])
         fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
         for ax, k in zip(axes, "ABC", strict=True):
