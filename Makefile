@@ -9,7 +9,7 @@ SEEDS       ?= 1:41
 EXPERIMENTS ?= a b c
 WORKERS     ?= 2
 
-.PHONY: run test test-slow lint bench reproduce clean
+.PHONY: run test test-slow fuzz lint bench reproduce clean
 
 $(BIN)/neurosim: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,14 @@ test: $(BIN)/neurosim
 
 test-slow: $(BIN)/neurosim
 	$(BIN)/python -m pytest -m slow
+
+# the fuzzers of tests/test_fuzz.py with a long budget (make test runs a few hundred cases);
+# -rP prints how many cases each tried
+FUZZ_EXAMPLES ?= 10000
+fuzz: $(BIN)/neurosim
+	$(BIN)/python -m neurosim.compiled.warm systems/synthant.yaml systems/examples/delay_line.yaml
+	NEUROSIM_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(BIN)/python -m pytest -n 2 -p no:cacheprovider \
+		-rP --timeout 0 tests/test_fuzz.py::test_fuzz_system_files tests/test_fuzz.py::test_fuzz_import_iqr
 
 lint: $(BIN)/neurosim
 	$(BIN)/ruff check neurosim models tests tools
