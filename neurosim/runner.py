@@ -95,10 +95,12 @@ def run(spec: SystemSpec, out: str | Path | None, ticks: int | None = None,
         recorder.open()
     try:
         sim.run(ticks, recorder, progress)
-        sim.finish()
-        status = "complete"
+        # saved before finish() closes a running episode for the trace ("stopped", the
+        # modules' on_episode_end): a restore continues that episode as the unbroken run does
         if checkpoint is not None:
             sim.save(checkpoint)
+        sim.finish()
+        status = "complete"
     finally:
         if recorder is not None:
             recorder.close({"status": status, "ticks_run": sim.tick,

@@ -292,6 +292,14 @@ class Simulator:
         if (st.get("version") not in READABLE_VERSIONS or st.get("layout") != b.layout
                 or st["pool"].shape != b.pool.shape or st["rings"].shape != b.rings.shape):
             raise ConfigError("checkpoint does not match this system (different build)")
+        if st["started"] and not self._started:
+            # the saved run's modules had their init (a module may bind its output arrays
+            # there, as the arena does): a fresh simulator's get it before their state, or
+            # what they write before their first step (a restored episode's start) would not
+            # reach the groups. The restored state and outputs then overwrite what init did.
+            for bm in b.modules.values():
+                bm.module.init(bm.outputs)
+                bm.ctx.events.clear()
         self.tick, self.episode = st["tick"], st["episode"]
         self.episode_start, self.episodes = st["episode_start"], list(st["episodes"])
         self._started = st["started"]
