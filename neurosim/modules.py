@@ -132,7 +132,11 @@ class Module:
         self.outputs: dict[str, Port] = {}
 
     def init(self, outputs: dict[str, np.ndarray]) -> None:
-        """Handle the start of the run (once, before the first tick), given the arrays to write."""
+        """Handle the start of the run (once, before the first tick), given the arrays to write.
+
+        A simulator restoring a checkpoint of a started run calls it as well, then
+        :meth:`set_state` and the saved outputs overwrite what it did (its events are dropped).
+        """
 
     def step(self, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
         """Do one update: read ``inputs`` (group act, this tick), write ``outputs`` in place."""
