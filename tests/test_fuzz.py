@@ -186,3 +186,11 @@ def test_what_the_trace_cannot_hold_is_refused_before_the_run(write, tmp_path, c
     rc = main(["run", str(write(_RING)), "--ticks", "2", "-q", "-o", str(tmp_path / "t.h5"),
                "--set", override])
     assert rc == 2 and message in capsys.readouterr().err
+
+
+def test_a_lone_surrogate_is_refused_at_its_line(write, capsys):
+    # "\ud800" reached pydantic's JSON parser: "Invalid JSON: unexpected end of hex escape"
+    # at line 1, column 1
+    path = write(_RING.replace("name: ring", 'name: "a\\ud800"'))
+    rc, err = _validate(path, capsys)
+    assert rc == 2 and err.startswith(f"{path}:2:7: error: a lone surrogate"), err

@@ -32,6 +32,7 @@ from ..errors import ConfigError, Location
 Positions = dict[tuple, tuple[Location, Location]]
 
 _TAB_INDENT = re.compile(r"^( *)\t", re.MULTILINE)
+_SURROGATE = re.compile("[\ud800-\udfff]")
 
 
 #: Most nodes the aliases of one document may add to it, as they expand.
@@ -326,13 +327,17 @@ def _convert(loader: Any, node: yaml.Node, at: tuple, path: str, pos: Positions)
 
 
 def _construct(loader: Any, node: yaml.Node, path: str) -> Any:
-    """Return a scalar's value; an integer beyond Python's digit limit is a ConfigError."""
+    """Return a scalar's value (a too long integer or a lone surrogate is a ConfigError)."""
     try:
-        return loader.construct_object(node, deep=True)
+        value = loader.construct_object(node, deep=True)
     except ValueError:  # int() of more than sys.get_int_max_str_digits() digits
         raise ConfigError(f"integer of {len(str(node.value)):,} characters; at most "
                           f"{sys.get_int_max_str_digits():,} digits", _loc(path, node.start_mark),
                           None) from None
+    if isinstance(value, str) and _SURROGATE.search(value):  # an escape such as "\ud800"
+        raise ConfigError("a lone surrogate (\\ud800-\\udfff) is not a character; write the "
+                          "character itself or its \\U escape", _loc(path, node.start_mark))
+    return value
 
 
 def parse_scalar(text: str, where: Location) -> Any:
