@@ -87,20 +87,29 @@ class LiveSession(Session):
         self._arrays = {f"groups/{n}/{s}": a for n, g in self.built.groups.items()
                         for s, a in g.states.items()}
         self._panels = panels(self.built)
-        self.version += 1
         self._describe()
 
     def _describe(self) -> None:
+        """Describe the system for ``/api/system``, then say so (the status's ``version``)."""
         self._system = describe(self.built, self.file, self.mode, self.spec.run_ticks, 1,
                                 self.field_shapes(), self.edits.params.values(), self._panels)
+        self.version += 1  # after: a page that sees the new version fetches the new system
 
-    def _rebuild(self, spec: SystemSpec) -> None:
-        """Build ``spec`` and continue the run in it from the current tick."""
+    def _carried(self, spec: SystemSpec) -> Simulator:
+        """Return a build of ``spec`` continuing the run from the current tick (may raise)."""
         sim = Simulator(build(spec))
         carry(self.sim, sim)
+        return sim
+
+    def _adopt(self, sim: Simulator) -> None:
+        """Run ``sim`` from now on (what :meth:`_carried` returned); a recording follows it."""
         if self.recorder is not None:
             self.recorder.rebind(make_recorder(sim.built, self.recorder.path).sources)
         self._install(sim)
+
+    def _rebuild(self, spec: SystemSpec) -> None:
+        """Build ``spec`` and continue the run in it from the current tick."""
+        self._adopt(self._carried(spec))
 
     def _stimuli(self) -> list[dict[str, Any]]:
         return [e for c in self.clamps.values() for e in c.entries]
@@ -224,9 +233,9 @@ class LiveSession(Session):
             spec = self.edits.trial(path, value, True, self._stimuli())
             if any(not self.edits.params[p].live for p in self.edits.overrides):
                 self.edits.trial(path, value, False)  # the whole edited system must hold too
-            self._rebuild(spec)
+            sim = self._carried(spec)
             self.edits.commit(path, value)
-            self._describe()
+            self._adopt(sim)
         else:
             build(self.edits.trial(path, value, False))  # a module builds or it is refused
             self.edits.commit(path, value)
