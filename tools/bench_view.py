@@ -55,8 +55,9 @@ def headless(overrides: list[str]) -> tuple[float, float]:
     return time.perf_counter() - t0, time.process_time() - c0
 
 
-def live(overrides: list[str], fields: list[str]) -> tuple[float, float, int]:
-    """Return the wall and CPU seconds of the live session with a page attached, its frames.
+def live(overrides: list[str], fields: list[str]) -> tuple[float, float, float, int]:
+    """Return the wall and CPU seconds of the live session with a page attached, the CPU
+    seconds of the session's thread alone, and the frames the page received.
 
     The CPU time is the whole process's: the session's, the server's and the page's threads.
     """
@@ -90,11 +91,15 @@ def live(overrides: list[str], fields: list[str]) -> tuple[float, float, int]:
         reader = threading.Thread(target=page, args=(ws,), daemon=True)
         reader.start()
         time.sleep(0.5)  # the subscription is in place
+        assert session._thread is not None and session._thread.ident is not None
+        clock = time.pthread_getcpuclockid(session._thread.ident)
         t0, c0 = time.perf_counter(), time.process_time()
+        s0 = time.clock_gettime(clock)
         ws.send(json.dumps({"cmd": "run"}))
         while not session.finished:  # seldom: a thread waking often takes the GIL from the run
             time.sleep(0.02)
         took, cpu = time.perf_counter() - t0, time.process_time() - c0
+        own = time.clock_gettime(clock) - s0
         done.set()
         ws.close()
         reader.join(5)
@@ -102,7 +107,7 @@ def live(overrides: list[str], fields: list[str]) -> tuple[float, float, int]:
         server.should_exit = True
         srv.join(10)
         session.stop()
-    return took, cpu, frames[0]
+    return took, cpu, own, frames[0]
 
 
 def main() -> None:
@@ -116,12 +121,12 @@ def main() -> None:
     overrides = [f"ticks={args.ticks}"] + ([f"backend={args.backend}"] if args.backend else [])
     headless([*overrides[1:], "ticks=200"])  # warm: numba's cache, the plugins, the imports
     h: list[tuple[float, float]] = []
-    v: list[tuple[float, float]] = []
+    v: list[tuple[float, float, float]] = []
     f: list[int] = []
     for _ in range(args.repeats):
         h.append(headless(overrides))
         *took, frames = live(overrides, args.fields)
-        v.append((took[0], took[1]))
+        v.append((took[0], took[1], took[2]))
         f.append(frames)
     print(f"systems/synthant.yaml, {args.ticks} ticks, {args.repeats} repeats (medians); "
           f"the page: {len(args.fields)} fields + the arena panel, frames received "
@@ -131,6 +136,9 @@ def main() -> None:
         rv = args.ticks / statistics.median(x[i] for x in v)
         print(f"{clock:>4} clock: headless run {rh:7.0f} ticks/s, live with a page {rv:7.0f} "
               f"ticks/s: live / headless {100 * rv / rh:5.1f} %")
+    own = args.ticks / statistics.median(x[2] for x in v)
+    print(f"the session thread alone: {own:7.0f} ticks/s of its CPU time (the rest of the "
+          "live CPU time is the server's and the page's threads)")
 
 
 if __name__ == "__main__":
