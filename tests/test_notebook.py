@@ -22,6 +22,7 @@ def test_the_notebook_is_committed_without_output(root):
 
 def test_the_notebook_executes(root, tmp_path, monkeypatch):
     monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's inline backend draws PNGs
+    monkeypatch.setenv("TMPDIR", str(tmp_path))  # the notebook's output folder goes here
     nb = nbformat.read(root / NOTEBOOK, as_version=4)
     client = nbclient.NotebookClient(nb, timeout=240, kernel_name="python3",
                                      resources={"metadata": {"path": str(tmp_path)}})
@@ -29,3 +30,4 @@ def test_the_notebook_executes(root, tmp_path, monkeypatch):
     images = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs
               if "image/png" in o.get("data", {})]
     assert len(images) >= 3  # the trajectory, the decoding and the reliability figures
+    assert list(tmp_path.glob("synthant_tour_*/tour.nwb"))  # the export ran, in TMPDIR
