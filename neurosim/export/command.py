@@ -17,9 +17,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``neurosim export`` on the CLI's sub-command parsers."""
     p = sub.add_parser(
         "export", help="write a trace in another format (NWB)",
-        description="Write a trace as an NWB file: episodes as trials, the arena pose as "
-                    "behaviour, group and connection states as time series, events as "
-                    "events tables, the system YAML and seed as metadata.")
+        description="Write a trace as an NWB file: episodes as trials, group and connection "
+                    "states and module datasets as time series (positions and headings a "
+                    "module names as behaviour), events as events tables, the system YAML "
+                    "and seed as metadata.")
     p.add_argument("trace", help="HDF5 trace file")
     p.add_argument("--format", required=True, choices=sorted(FORMATS), help="output format")
     p.add_argument("-o", "--output", metavar="FILE",
