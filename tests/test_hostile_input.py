@@ -14,6 +14,12 @@ BOMB = "neurosim: 1\na: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n" + ""
     for p, n in zip("abcdefgh", "bcdefghi", strict=True))
 
 
+@pytest.fixture(autouse=True)
+def _machine_memory(monkeypatch):
+    """The limit is the machine's available memory unless a test sets one."""
+    monkeypatch.delenv("NEUROSIM_MEMORY_LIMIT", raising=False)
+
+
 def _validate(path, capsys):
     code = main(["validate", str(path)])
     out = capsys.readouterr()
@@ -92,8 +98,7 @@ TWO_GROUPS = ("neurosim: 1\nprocesses:\n  p:\n    groups:\n      a: {{shape: {a}
               "      b: {{shape: {b}}}\nconnections:\n  - {{source: a, target: b{extra}}}\n")
 
 
-def test_a_group_that_cannot_fit_is_refused_at_its_shape(write, capsys, monkeypatch):
-    monkeypatch.delenv("NEUROSIM_MEMORY_LIMIT", raising=False)
+def test_a_group_that_cannot_fit_is_refused_at_its_shape(write, capsys):
     p = write("neurosim: 1\nprocesses:\n  p:\n    groups:\n      a: {shape: [10000000, 1000000]}\n")
     for argv in (["validate", str(p)], ["run", "--no-trace", "-q", str(p)]):
         t0 = time.perf_counter()
@@ -164,9 +169,10 @@ def test_the_limit_can_be_set_in_the_environment(root, capsys, monkeypatch):
 
 def test_running_out_of_memory_within_the_limit_names_the_connection(write, capsys,
                                                                      monkeypatch):
-    # the limit above the machine: numpy's allocation of the 9e12 pairs fails at once
-    monkeypatch.setenv("NEUROSIM_MEMORY_LIMIT", "100000T")
-    p = write(TWO_GROUPS.format(a="[3000, 1000]", b="[3000, 1000]", extra=""))
+    # the limit above the machine: numpy's allocation of the 9e14 pairs (14 PB, beyond any
+    # address space, so even an always-overcommitting kernel refuses it) fails at once
+    monkeypatch.setenv("NEUROSIM_MEMORY_LIMIT", "10000000T")
+    p = write(TWO_GROUPS.format(a="[30000, 1000]", b="[30000, 1000]", extra=""))
     code, _, err = _validate(p, capsys)
     assert code == 1, err
     assert err.startswith(f"error: out of memory building connection 'a->b' ({p}:8:5): "
