@@ -385,6 +385,7 @@ def test_a_reader_process_following_a_running_trace_sees_only_complete_rows(tmp_
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1800)  # some 40 s alone; a loaded machine takes many times longer
 def test_soak_a_long_recorded_run_keeps_its_memory_flat(tmp_path):
     spec = importlib.util.spec_from_file_location("soak", ROOT / "tools" / "soak.py")
     assert spec is not None and spec.loader is not None
@@ -392,7 +393,10 @@ def test_soak_a_long_recorded_run_keeps_its_memory_flat(tmp_path):
     spec.loader.exec_module(soak)
     samples = soak.soak(tmp_path / "soak.h5", 100_000, 10_000)
     rss = [r for _, r in samples]
-    # the first sample follows compilation and the first chunks; what follows must not grow
-    # with the run (the recorder holds two fixed blocks; the engine allocates nothing a tick)
+    # The first sample follows compilation and the first chunks; what follows must not grow
+    # with the run (the recorder holds two fixed blocks; the engine allocates nothing a tick).
+    # The resident size wanders by some 40 MiB between samples (tools/soak.py over 1e6 ticks:
+    # 238-278 MiB, no trend), so the bound catches leaks from ~0.7 KiB a tick (2.7 times the
+    # ant's whole row) up; tools/soak.py's ten times longer run is the finer measure.
     growth = max(rss[1:]) - rss[0]
-    assert growth < 40 << 20, [f"{r / 2**20:.1f}" for r in rss]
+    assert growth < 64 << 20, [f"{r / 2**20:.1f}" for r in rss]
