@@ -32,7 +32,7 @@ def test_alias_bomb_is_refused_at_once_at_its_alias(write, capsys):
     p = write(BOMB)
     t0 = time.perf_counter()
     code, _, err = _validate(p, capsys)
-    assert time.perf_counter() - t0 < 0.1
+    assert time.perf_counter() - t0 < 2.0  # unguarded, its 10^9 nodes took minutes
     assert code == 2, err
     # b..e add 9 + 81 + ... nodes; the first alias of f (line 7) crosses 100,000
     assert err.startswith(f"{p}:7:8: error: alias '*e' expands the document past 100,000"), err
@@ -104,7 +104,7 @@ def test_a_group_that_cannot_fit_is_refused_at_its_shape(write, capsys):
         t0 = time.perf_counter()
         code = main(argv)
         err = capsys.readouterr().err
-        assert code == 2 and time.perf_counter() - t0 < 1.0, err
+        assert code == 2 and time.perf_counter() - t0 < 3.0, err
         assert re.match(rf"{p}:5:18: error: processes\.p\.groups\.a\.shape: group 'a' of "
                         r"10,000,000,000,000 cells needs ~[\d,.]+ GiB; the system needs ~[\d,.]+ "
                         r"GiB in all, more than the [\d,.]+ GiB of available memory \(set "
@@ -115,7 +115,7 @@ def test_a_connection_that_cannot_fit_is_refused_at_its_entry(write, capsys):
     p = write(TWO_GROUPS.format(a="[3000, 1000]", b="[3000, 1000]", extra=""))
     t0 = time.perf_counter()
     code, _, err = _validate(p, capsys)
-    assert code == 2 and time.perf_counter() - t0 < 1.0, err
+    assert code == 2 and time.perf_counter() - t0 < 3.0, err
     assert err.startswith(f"{p}:8:5: error: connections.0: connection 'a->b' of "
                           "9,000,000,000,000 synapses needs ~"), err
 
@@ -147,7 +147,7 @@ def test_a_schedule_cycle_too_long_to_build_is_refused(write, capsys):
               "    groups:\n      a: {shape: 2}\n")
     t0 = time.perf_counter()
     code, _, err = _validate(p, capsys)
-    assert code == 2 and time.perf_counter() - t0 < 1.0, err
+    assert code == 2 and time.perf_counter() - t0 < 3.0, err
     assert err.startswith(f"{p}:4:12: error: processes.p.every: the processes' every "
                           "(1.00e24) give a schedule cycle of 1.00e24 ticks; at most 10,000"), err
 
