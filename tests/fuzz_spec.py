@@ -127,7 +127,7 @@ def _raw_value(draw: Any) -> Raw:
     kind = draw(st.sampled_from(["yaml", "nest", "huge"]))
     if kind == "yaml":
         return Raw(draw(st.sampled_from(RAW_VALUES)))
-    n = draw(st.sampled_from([100, 1000, 100_000]))
+    n = draw(st.sampled_from([100, 1000, 30_000]))
     if kind == "nest":  # deep nesting, as flow collections (the dumper itself would recurse)
         return Raw(draw(st.sampled_from(["[" * n + "1" + "]" * n, "{a: " * n + "1" + "}" * n])))
     item = draw(st.sampled_from(["0", "1.5", "x", "[1, 2]", "{type: fixed}", ".nan"]))

@@ -194,3 +194,17 @@ def test_a_lone_surrogate_is_refused_at_its_line(write, capsys):
     path = write(_RING.replace("name: ring", 'name: "a\\ud800"'))
     rc, err = _validate(path, capsys)
     assert rc == 2 and err.startswith(f"{path}:2:7: error: a lone surrogate"), err
+
+
+def test_thousands_of_errors_are_reported_in_linear_time(write, capsys):
+    # one message per key was chosen by comparing every pair of keys: 2,000 broken
+    # connections took 30 s of CPU (CPU time, so that a busy machine does not fail this)
+    import time
+
+    text = _RING + "connections: [" + ", ".join(["{type: fixed}"] * 3000) + "]\n"
+    path = write(text)
+    _validate(write(_RING, "warm.yaml"), capsys)
+    t = time.process_time()
+    rc, err = _validate(path, capsys)
+    assert rc == 2 and err.count("\n") >= 3000
+    assert time.process_time() - t < 8

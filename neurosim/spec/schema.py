@@ -325,12 +325,15 @@ def _best_per_key(errors: list[ConfigError], kinds: list[str]) -> list[ConfigErr
     branch that matched the type (e.g. "must be >= 1"), not "should be a valid list".
     """
     ranked = sorted(zip(errors, kinds, strict=True), key=lambda ek: ek[1].endswith("_type"))
-    keys = [e.key or "" for e in errors]
+    # every key that has a deeper key below it (a set: comparing all pairs was quadratic, and
+    # 2,000 broken connections took 30 s)
+    parents = {".".join(parts[:i]) for parts in ((e.key or "").split(".") for e in errors)
+               for i in range(1, len(parts))}
     seen: set[str] = set()
     unique: list[ConfigError] = []
     for e, kind in ranked:
         key = e.key or ""
-        deeper = any(k != key and k.startswith(key + ".") for k in keys)
+        deeper = key in parents
         if key in seen or (kind.endswith("_type") and deeper):
             continue
         seen.add(key)
