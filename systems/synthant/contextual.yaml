@@ -47,8 +47,13 @@ processes:
       # on its anchor, which walks back towards the nest. What it costs and gains, measured:
       # docs/reproduction/notes.md. `--set processes.contextual.module.params.search.levy_mode=walk`
       # gives the straight flights back.
+      # A low-confidence search lasts at most three windows of its theta (F5's option, §10.1):
+      # "the duration of the Lévy walk ... linearly decreases with the confidence in the
+      # landmark", and theta = theta_lc (1 - r/r_low) already does. Without the cap a restored
+      # landmark confirmed once per run searched as long in run 24 (theta 1 s) as in run 23
+      # (2.6 s), until the anchor reached familiar landmarks.
       params:
-        search: {levy_mode: loop}
+        search: {levy_mode: loop, lc_max_windows: 3}
       inputs:
         encounter_id: encounter_id     # adaptive.yaml: identity channel of each encounter
         encounter_size: encounter_size # its apparent size at onset (range code)

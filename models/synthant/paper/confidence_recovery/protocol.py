@@ -74,7 +74,10 @@ def protocol_overrides(p: Protocol) -> list[str]:
 def condition_overrides(theta: float | None, reading: str = "dwell") -> list[str]:
     """``--set`` overrides of one θ condition (``None``: the model's own θ)."""
     th = "null" if theta is None else repr(float(theta))
-    return [f"{SEARCH_KEY}.theta_fixed={th}", f"{SEARCH_KEY}.theta_reading={reading}"]
+    # the experiment measures how long con takes to recover at a fixed theta (120 s of con(t)):
+    # the shipped cap on a low-confidence search's windows would end it first
+    return [f"{SEARCH_KEY}.theta_fixed={th}", f"{SEARCH_KEY}.theta_reading={reading}",
+            f"{SEARCH_KEY}.lc_max_windows=null"]
 
 
 def condition_key(case: str, reading: str, theta: float) -> str:
