@@ -208,3 +208,14 @@ def test_thousands_of_errors_are_reported_in_linear_time(write, capsys):
     rc, err = _validate(path, capsys)
     assert rc == 2 and err.count("\n") >= 3000
     assert time.process_time() - t < 8
+
+
+@pytest.mark.parametrize("value, message", [
+    ("!!timestamp x", "'x' is not a valid timestamp"),  # was AttributeError: exit 1
+    ("!!bool x", "'x' is not a valid bool"),  # was KeyError: exit 1
+    ("!!int abc", "'abc' is not a valid int"),  # was "integer of 3 characters; at most ..."
+])
+def test_an_explicit_tag_on_a_value_it_does_not_fit_is_located(write, capsys, value, message):
+    path = write(_RING.replace("name: ring", f"name: {value}"))
+    rc, err = _validate(path, capsys)
+    assert rc == 2 and err.startswith(f"{path}:2:7: error: {message}"), err

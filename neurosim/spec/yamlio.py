@@ -330,10 +330,14 @@ def _construct(loader: Any, node: yaml.Node, path: str) -> Any:
     """Return a scalar's value (a too long integer or a lone surrogate is a ConfigError)."""
     try:
         value = loader.construct_object(node, deep=True)
-    except ValueError:  # int() of more than sys.get_int_max_str_digits() digits
-        raise ConfigError(f"integer of {len(str(node.value)):,} characters; at most "
-                          f"{sys.get_int_max_str_digits():,} digits", _loc(path, node.start_mark),
-                          None) from None
+    except (ValueError, KeyError, AttributeError, TypeError):
+        # int() of more than sys.get_int_max_str_digits() digits, or an explicit tag on a value
+        # it does not fit (!!int abc, !!bool x, !!timestamp x: PyYAML's constructors fail)
+        n = len(str(node.value))
+        msg = (f"integer of {n:,} characters; at most {sys.get_int_max_str_digits():,} digits"
+               if n > sys.get_int_max_str_digits() else
+               f"{str(node.value)[:40]!r} is not a valid {node.tag.rsplit(':', 1)[-1]}")
+        raise ConfigError(msg, _loc(path, node.start_mark), None) from None
     if isinstance(value, str) and _SURROGATE.search(value):  # an escape such as "\ud800"
         raise ConfigError("a lone surrogate (\\ud800-\\udfff) is not a character; write the "
                           "character itself or its \\U escape", _loc(path, node.start_mark))
