@@ -219,3 +219,24 @@ def test_an_explicit_tag_on_a_value_it_does_not_fit_is_located(write, capsys, va
     path = write(_RING.replace("name: ring", f"name: {value}"))
     rc, err = _validate(path, capsys)
     assert rc == 2 and err.startswith(f"{path}:2:7: error: {message}"), err
+
+
+def test_an_iqr_file_of_a_thousand_processes_converts_in_linear_time(tmp_path):
+    # the YAML writer scanned every comment for every value: quadratic, minutes for a real file
+    # whose process was repeated 1000 times (CPU time: a busy machine does not fail this)
+    import copy
+    import time
+    import xml.etree.ElementTree as ET
+
+    from neurosim.iqr import convert
+
+    root = ET.parse(Path(__file__).parent / "iqr" / "topologies.iqr").getroot()
+    proc = root.find("Process")
+    assert proc is not None
+    root.extend(copy.deepcopy(proc) for _ in range(1000))
+    path = tmp_path / "many.iqr"
+    path.write_text(ET.tostring(root, encoding="unicode"))
+    t = time.process_time()
+    text = convert(path)
+    assert time.process_time() - t < 4
+    assert "\n  layers:" in text and "\n  layers_1001:" in text  # every process

@@ -65,6 +65,7 @@ class CommentedYaml:
     def __init__(self) -> None:
         self.comments: dict[tuple, list[str]] = {}
         self.blocks: dict[tuple, list[str]] = {}  # verbatim comment lines (already '#'-prefixed)
+        self._parents: set[tuple] = set()  # paths with a comment below them, while rendering
 
     def comment(self, path: tuple, text: str) -> None:
         """Add ``text`` (wrapped to the line length) as a comment before the item at ``path``."""
@@ -77,8 +78,7 @@ class CommentedYaml:
         self.blocks.setdefault(path, []).extend(lines)
 
     def _below(self, path: tuple) -> bool:
-        n = len(path)
-        return any(len(k) > n and k[:n] == path for k in (*self.comments, *self.blocks))
+        return path in self._parents
 
     @staticmethod
     def _forced(path: tuple) -> bool:
@@ -100,6 +100,9 @@ class CommentedYaml:
 
     def render(self, data: dict, indent: int = 0, path: tuple = ()) -> list[str]:
         """Return the lines of the mapping ``data``, indented, its items under ``path``."""
+        # once per rendering (comments may be removed before it): scanning every comment for
+        # every value was quadratic, minutes for an IQR file of a thousand processes
+        self._parents = {k[:i] for k in (*self.comments, *self.blocks) for i in range(len(k))}
         out: list[str] = []
         self._mapping(data, indent, path, out)
         return out
