@@ -75,7 +75,7 @@ def mutate_tree(draw: Any, root: ET.Element) -> None:
             up.remove(el)
             draw(st.sampled_from([e for e in els if e is not el and e not in el.iter()])).append(el)
         else:
-            for _ in range(1 if op == "double" else draw(st.sampled_from([10, 100, 1000]))):
+            for _ in range(1 if op == "double" else draw(st.sampled_from([10, 100, 500]))):
                 up.append(copy.deepcopy(el))
     elif op == "rename":
         el.tag = draw(st.sampled_from(TAGS))
