@@ -269,8 +269,10 @@ def _expand_shorthands(data: dict[str, Any]) -> dict[str, Any]:
 
     def entries(holder: dict[str, Any], key: str, kind: type) -> list[Any]:
         # a holder of the wrong type is left as it is, for the schema to refuse at its line
-        v = holder.get(key)
-        return list(v.values() if isinstance(v, dict) else v) if isinstance(v, kind) else []
+        if not isinstance(holder.get(key), kind):
+            return []
+        v: Any = holder[key]
+        return list(v.values()) if isinstance(v, dict) else list(v)
 
     for proc in entries(data, "processes", dict):
         if isinstance(proc, dict):
