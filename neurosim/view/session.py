@@ -27,9 +27,11 @@ __all__ = ["FRAME_HZ", "CommandError", "Session", "Snapshot", "encode_frame"]
 
 #: frames per second at most
 FRAME_HZ = 30.0
-#: wall time one run of ticks aims at when running as fast as possible (commands are seen
-#: between runs; one call into the simulator has a fixed cost of some microseconds)
-CHUNK_SECONDS = 0.01
+#: wall time one run of ticks aims at when running as fast as possible (commands and frames
+#: are seen between runs, so 30 ms keeps up with FRAME_HZ; each run of ticks has a fixed cost:
+#: runs of 10 ms gave the SyntheticAnt 85 % of headless `run`'s ticks/s, of 30 ms 95-98 %,
+#: tools/bench_view.py)
+CHUNK_SECONDS = 0.03
 #: the most ticks one run of ticks may take (keeps the page's frames coming)
 MAX_CHUNK = 4096
 
