@@ -41,8 +41,9 @@ exit codes: 0 success, 2 bad input (config, usage, unreadable file), 1 failure d
 """
 
 
-def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("file", help="system YAML file")
+def system_arguments(p: argparse.ArgumentParser, file_help: str = "system YAML file") -> None:
+    """Add the arguments every command that builds a system takes (run, validate, view, ...)."""
+    p.add_argument("file", help=file_help)
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a key before validation, e.g. --set seed=3 or "
                         "--set connections.avoid.synapse.weight=0.5 (repeatable)")
@@ -66,7 +67,7 @@ def parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="run a system and write an HDF5 trace",
                        description="Run a system and record its trace to HDF5 while it runs.")
-    _common(p)
+    system_arguments(p)
     p.add_argument("-o", "--output", metavar="TRACE.h5",
                    help="trace file (default: traces/<system file stem>.h5)")
     p.add_argument("--ticks", type=int, metavar="N", help="run length in ticks")
@@ -78,11 +79,11 @@ def parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("validate", help="check a system file (exit 0, or 2 with FILE:LINE:COL)",
                        description="Validate and build a system without running it.")
-    _common(p)
+    system_arguments(p)
     p.add_argument("--print", action="store_true", help="print the resolved YAML")
 
     p = sub.add_parser("schedule", help="print the resolved per-tick order of one cycle")
-    _common(p)
+    system_arguments(p)
 
     p = sub.add_parser("inspect", help="what is in a trace: groups, shapes, ticks, episodes")
     p.add_argument("trace", help="HDF5 trace file")

@@ -47,13 +47,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                     "steers it (run, pause, step, speed, parameters, clamps, recording); given "
                     "a trace (.h5), replay it in the same page.",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("file", help="system YAML file, or an HDF5 trace to replay")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a key before validation, as for `run` (repeatable)")
-    p.add_argument("--backend", choices=("numpy", "compiled"),
-                   help="how ticks are computed (as for `run`)")
-    p.add_argument("--threads", type=int, metavar="N",
-                   help="threads for the compiled backend's large connections (as for `run`)")
+    from ..cli import system_arguments  # cli imports this module
+
+    system_arguments(p, file_help="system YAML file, or an HDF5 trace to replay")
     p.add_argument("--seed", type=int, metavar="S", help="system seed")
     p.add_argument("--host", default="127.0.0.1",
                    help="interface to serve on (default 127.0.0.1, this machine only)")
