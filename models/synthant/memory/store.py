@@ -251,7 +251,7 @@ class ContextualMemory:
                 if dist > r_out:
                     seen = self._approach.pop(ident)
                     # one confirmed this run is where memory expects it: not missing
-                    if not seen and ident not in self._missing_fired | self._confirmed:
+                    if not (seen or ident in self._missing_fired or ident in self._confirmed):
                         self._missing_fired.add(ident)
                         r_before = self.reliability(ident)
                         self._missing_r[ident] = r_before

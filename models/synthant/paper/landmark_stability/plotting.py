@@ -28,6 +28,11 @@ PAPER_TABLE1 = (
 )
 
 
+def _cell(v: Any, fmt: str) -> str:
+    """Format ``v`` as a table cell: a dash for a missing or non-finite value."""
+    return "—" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, fmt)
+
+
 def table1_markdown(per_seed: list[dict[str, Any]], seed: int) -> str:
     """Return the paper's Table I beside readout C of ``seed``, and r over all seeds (markdown).
 
@@ -47,15 +52,11 @@ def table1_markdown(per_seed: list[dict[str, Any]], seed: int) -> str:
         o = ours.get(name, {})
         rs = [x["r_final"][name] for x in per_seed if x["r_final"].get(name) is not None]
         low = sum(v < 0.3 for v in rs) / len(rs) if rs else math.nan
-
-        def f(v: Any, fmt: str) -> str:
-            return "—" if v is None or (isinstance(v, float) and not math.isfinite(v)) \
-                else format(v, fmt)
-
         med = float(np.median(rs)) if rs else None
-        lines.append(f"| {name} | {dist} | {ang} | {r} | {t} | {f(o.get('distance'), '.2f')} "
-                     f"| {f(o.get('angle_deg'), '.1f')} | {f(o.get('r'), '.3g')} "
-                     f"| {f(o.get('t_ret'), '.0f')} | {f(med, '.3g')} | {f(low, '.0%')} |")
+        ours_cells = [_cell(o.get(k), fmt) for k, fmt in
+                      (("distance", ".2f"), ("angle_deg", ".1f"), ("r", ".3g"), ("t_ret", ".0f"))]
+        cells = [name, dist, ang, r, t, *ours_cells, _cell(med, ".3g"), _cell(low, ".0%")]
+        lines.append("| " + " | ".join(str(c) for c in cells) + " |")
     return "\n".join(lines) + "\n"
 
 
