@@ -52,8 +52,11 @@ processes:
       # landmark", and theta = theta_lc (1 - r/r_low) already does. Without the cap a restored
       # landmark confirmed once per run searched as long in run 24 (theta 1 s) as in run 23
       # (2.6 s), until the anchor reached familiar landmarks.
+      # A low-confidence search is anchored at the landmark, not at the robot 0.3 m before it:
+      # "a low intensity search at the low confidence landmark" (Fig. 8G).
       params:
         search: {levy_mode: loop, lc_max_windows: 3}
+        lc_origin: landmark
       inputs:
         encounter_id: encounter_id     # adaptive.yaml: identity channel of each encounter
         encounter_size: encounter_size # its apparent size at onset (range code)
@@ -186,6 +189,26 @@ processes:
           target lies within 45 deg of straight behind, where the sin drive is too weak to
           turn; it turns the robot left, round to the target
         neuron: {type: linear_threshold, threshold: 0.7}
+      # --- round an obstacle dead ahead on the guidance's side ------------------------------
+      # reactive.yaml turns left at an obstacle dead ahead. Next to a block on the lower wall,
+      # met from the nest's side with the target beyond it, left is down the block's face into
+      # the corner with the wall, where avoidance and guidance took turns for up to 40 s
+      # (docs/model.md §1.2). With guidance in charge the robot goes round on its target's side.
+      guide_right:
+        shape: 1
+        doc: >-
+          the side the guidance in charge turns to, +1 right, -1 left, held for ~0.75 s after
+          the turn cells fall silent (persistence 0.97), and as long as an avoidance turns
+          right; on (act = v) from 0.5
+        neuron: {type: linear_threshold, persistence: 0.97, clip: true, vm_min: -1.0,
+                 vm_max: 1.0, threshold: 0.5}
+        reset: episode
+      ahead_right:
+        shape: 1
+        doc: >-
+          (ray 0 + avoid_on / 8) * guide_right: swaps the left-turn push of an obstacle dead
+          ahead, and the left bias of a symmetric reading, for the same push to the right
+        neuron: {type: synthant.product}
       # --- the pose of an encounter's onset image ------------------------------------------
       # encounter_id rises 5 ticks after the camera group shows the onset image (adaptive.yaml);
       # that image, the compass of the same tick and hda_global one tick later show one pose.
@@ -351,6 +374,24 @@ connections:
   - {name: search_behind_not_right, source: search_behind, target: search_turn, kind: inhibitory,
      pattern: {type: foreach, source: all, target: {points: [[2, 1]]}},
      synapse: {type: fixed, weight: 2.0}}
+
+  # --- round an obstacle dead ahead on the guidance's side ------------------------------
+  # (post x pre: the turn cells are [left, right]; one of the three is active at a time)
+  - {name: memory_side, source: memory_turn, target: guide_right, weights: [[-20.0, 20.0]]}
+  - {name: vector_side, source: vector_turn, target: guide_right, weights: [[-20.0, 20.0]]}
+  - {name: search_side, source: search_turn, target: guide_right, weights: [[-20.0, 20.0]]}
+  # an avoidance turning right holds the side while the turn cells are silent (its first
+  # tick still turns left: ahead_right is one synapse later than reactive.yaml's push)
+  - {name: avoid_side, source: avoid_turn, target: guide_right, weights: [[0.0, 1.0]]}
+  - {name: ahead_ray, source: prox, target: ahead_right,
+     pattern: {type: tuples, tuples: [{source: [[1, 1]], target: [[1, 1]]}]}}
+  - {name: ahead_bias, source: avoid_on, target: ahead_right, synapse: {type: fixed, weight: 0.125}}
+  - {name: ahead_side, source: guide_right, target: ahead_right, kind: modulatory}
+  # reactive.yaml's push is 4 ray0 (+1 bias) to the left, 4 ray0 against the right: 8 x mirrors it
+  - {name: ahead_turns_right, source: ahead_right, target: avoid_turn,
+     weights: [[0.0], [8.0]]}
+  - {name: ahead_not_left, source: ahead_right, target: avoid_turn, kind: inhibitory,
+     weights: [[8.0], [0.0]]}
 
   # ======================================================================================
   # arbitration (docs/model.md §1.6) by inhibition; 10 > 8.5, the most a gated turn cell can hold

@@ -337,6 +337,23 @@ def test_missing_landmark_fires_once_and_not_under_odour():
         assert st["cause"] == "missing" and st["theta"] == 20.0
 
 
+@pytest.mark.parametrize("origin, at", [("robot", (1.0, 0.0)), ("landmark", (1.0, 0.3))])
+def test_a_low_confidence_search_is_anchored_where_lc_origin_says(origin, at):
+    d = Driver(lc_origin=origin)
+    d.first_run()
+    d.start()
+    for x in np.linspace(0.5, 1.5, 41):  # run 2: LM missing, r = e^-2 < r_low
+        d.step((x, 0.2), 0.0)
+    d.end()
+    d.start()  # run 3: LM seen in place from (1, 0): a low-confidence violation
+    d.pass_landmark((1.0, 0.0), math.pi / 2, 0.3, 0.0)
+    st = [s for s in d.events("search") if s["phase"] == "start"][-1]
+    assert st["cause"] == "low_confidence"
+    assert [st["x"], st["y"]] == pytest.approx(at, abs=1e-6)
+    anchor = d.events("search_anchor")[-1]
+    assert anchor["cause"] == "start" and [anchor["x"], anchor["y"]] == pytest.approx(at, abs=1e-6)
+
+
 def test_reliability_per_episode_with_nan_for_unseen():
     d = Driver()
     assert d.mod.episode_recordables() == {"reliability": (NC,), "goal_vectors": (NC, 2),

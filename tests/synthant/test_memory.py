@@ -383,6 +383,29 @@ def test_missing_not_fired_when_perceived_or_not_approached():
     assert miss == []
 
 
+def test_missing_in_the_odour_starts_no_approach_but_judges_an_open_one():
+    """F2 starts no approach in FEEDER_APPROACH; ``resolve`` still judges one begun before."""
+    odour_from = 35  # LINE comes within 0.8 r_det of (1, 1) at tick 31 and leaves at tick 55
+
+    def walk_odour(m, points):
+        return [x for t, pt in enumerate(points)
+                for x in m.check_missing(pt, t, odour=t >= odour_from)]
+
+    m = ContextualMemory()
+    known(m)
+    miss = walk_odour(m, LINE)
+    assert len(miss) == 1 and miss[0].missing  # judged while the odour is on
+    m = ContextualMemory(MemoryParams(missing_in_odour="pause"))
+    known(m)
+    assert walk_odour(m, LINE) == []  # the run "ends at the feeder" with the approach open
+    assert walk(m, [(2.0, 1.0)]) != []  # and it is judged once the odour is gone
+    m = ContextualMemory()
+    known(m)
+    # entering the expected place inside the odour starts nothing, in either mode
+    assert [x for t, pt in enumerate(LINE) for x in m.check_missing(pt, t, odour=True)] == []
+    assert walk(m, LINE[60:]) == []
+
+
 def test_missing_checks_every_known_identity():
     m = ContextualMemory()
     run_route(m, 1, [(0, (0.6, 1.0)), (1, (1.4, 1.0))])

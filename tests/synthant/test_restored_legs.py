@@ -22,7 +22,7 @@ pytestmark = pytest.mark.usefixtures("backend")
 
 SYSTEM = "systems/synthant.yaml"
 # the whole ant with the contextual layer; a near feeder makes each run a few hundred ticks,
-# and every run of seed 3 ends at the feeder (ticks 610 and 835)
+# and every run of seed 3 ends at the feeder (ticks 1697 and 1928)
 SETS = ["episodes.first_timeout=3000", "episodes.timeout=1500",
         "processes.arena.module.params.arena.feeder_distance=1.0", "episodes.count=2"]
 SEED = 3
@@ -65,9 +65,9 @@ def test_restored_leg_continues_as_the_unbroken_run(root, tmp_path, backend, unb
     if stop == "episode_end":  # as the experiments' legs: stop after the first run
         first = _leg(root, tmp_path / "leg1.h5", ["episodes.count=1"], checkpoint=ckpt)
     else:
-        first = _leg(root, tmp_path / "leg1.h5", [], ticks=700, checkpoint=ckpt)
+        first = _leg(root, tmp_path / "leg1.h5", [], ticks=1800, checkpoint=ckpt)
     t0, k = first.tick, first.episode  # the restore point and the episodes closed before it
-    assert (t0, k) == ((611, 1) if stop == "episode_end" else (700, 1))
+    assert (t0, k) == ((1698, 1) if stop == "episode_end" else (1800, 1))
     rest = _leg(root, tmp_path / "leg2.h5", [], restore=ckpt)
 
     assert rest.episodes == full.episodes
@@ -79,7 +79,7 @@ def test_restored_leg_continues_as_the_unbroken_run(root, tmp_path, backend, unb
         # its own, at its feeder arrival (no bogus one at the restored run's first tick)
         assert [e for e in b.events() if e["tick"] >= t0] == b.events()
         assert b.events() == [e for e in a.events() if e["tick"] >= t0]
-        assert [e["tick"] for e in b.events("sequence")] == [835]
+        assert [e["tick"] for e in b.events("sequence")] == [1928]
         sel = a.ticks >= t0
         np.testing.assert_array_equal(b.ticks, a.ticks[sel])
     with h5py.File(full_path) as fa, h5py.File(tmp_path / "leg2.h5") as fb:

@@ -252,20 +252,20 @@ class Contextual(Module):
                 res = self._encounter(e, enc, pos, hda_local, tick)
                 rs.append(res.r_after)
                 ids.append(k)
-                started_now |= self._maybe_search(k, res, pos)
+                started_now |= self._maybe_search(k, res, pos, e.p_obs)
 
-        if not odour:
-            for miss in self.memory.check_missing(pos, tick, perceived=on):
-                p_exp = np.asarray(miss.expected, dtype=float)
-                self.ctx.emit("missing", id=miss.identity, label=self.labels[miss.identity],
-                              r_before=miss.r_before, r_after=miss.r_after,
-                              x=float(p_exp[0]), y=float(p_exp[1]))
-                searching = self.search.active
-                if self._start_search(miss.identity, "missing", miss.r_after, pos):
-                    started_now = True
-                elif searching:  # a violation during a search only updates con (§3.1)
-                    rs.append(miss.r_after)
-                    ids.append(miss.identity)
+        for miss in self.memory.check_missing(pos, tick, perceived=on, odour=bool(odour)):
+            p_exp = np.asarray(miss.expected, dtype=float)
+            self.ctx.emit("missing", id=miss.identity, label=self.labels[miss.identity],
+                          r_before=miss.r_before, r_after=miss.r_after,
+                          x=float(p_exp[0]), y=float(p_exp[1]))
+            searching = self.search.active
+            # in the odour the feeder approach has the robot: no search starts (§3.1)
+            if not odour and self._start_search(miss.identity, "missing", miss.r_after, pos):
+                started_now = True
+            elif searching:  # a violation during a search only updates con (§3.1)
+                rs.append(miss.r_after)
+                ids.append(miss.identity)
 
         self._search_cmd_target = (0.0, 0.0)
         if self.search.active:
@@ -319,9 +319,11 @@ class Contextual(Module):
                 self._answer[:] = mixture_density(ans.components, self.grid).ravel()
         return res
 
-    def _maybe_search(self, k: int, res: EncounterResult, pos: np.ndarray) -> bool:
+    def _maybe_search(self, k: int, res: EncounterResult, pos: np.ndarray,
+                      p_obs: np.ndarray) -> bool:
         if res.low_confidence:
-            return self._start_search(k, "low_confidence", res.r_after, pos)
+            at = p_obs if self.params.lc_origin == "landmark" else pos
+            return self._start_search(k, "low_confidence", res.r_after, np.asarray(at, float))
         kind = self.params.violation_search
         if res.violation and kind != "off":
             return self._start_search(k, kind, res.r_after, pos)

@@ -39,6 +39,10 @@ class ContextualParams(Params):
         Where the memory target's displacement is counted from (see the module notes).
     violation_search : {"missing", "low_confidence", "off"}
         Search started by a displaced landmark of r ≥ r_low.
+    lc_origin : {"robot", "landmark"}
+        Where a low-confidence search is anchored: the robot's position at the encounter (the
+        manipulation point, as every search), or the landmark's perceived position p_obs ("a
+        low intensity search at the low confidence landmark", Fig. 8G).
     landmarks : dict of str to float, optional
         Landmark name → hue (deg), as in the arena (its ``landmark_hue_deg`` attr). Each name
         labels the identity channel nearest its hue, and the per-episode datasets get one
@@ -61,6 +65,7 @@ class ContextualParams(Params):
     features: Literal["one_hot", "encounter_id"] = "one_hot"
     target_origin: Literal["landmark", "robot"] = "landmark"
     violation_search: Literal["missing", "low_confidence", "off"] = "missing"
+    lc_origin: Literal["robot", "landmark"] = "robot"
     landmarks: dict[str, float] | None = None
     search_steer_length: PositiveFloat = 0.5
 

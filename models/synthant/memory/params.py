@@ -46,6 +46,11 @@ class MemoryParams(Params):
     r_det, hysteresis, missing_radius : float
         F2: L is missing when the robot came within ``missing_radius·r_det`` of p_exp(L) and left
         beyond ``r_det + hysteresis`` without perceiving L.
+    missing_in_odour : {"resolve", "pause"}
+        F2 starts no approach in FEEDER_APPROACH. ``resolve``: one begun before the odour is
+        still judged when the robot leaves; ``pause``: it waits until the odour is gone (the
+        earlier behaviour: the run ends at the feeder first, so an expected place near the
+        odour zone was never checked).
     angle_step_deg, distance_step, distance_max : float
         Answer grid: γ every ``angle_step_deg`` in [0, 360), ψ every ``distance_step·D`` in
         [0, ``distance_max·D``].
@@ -75,6 +80,7 @@ class MemoryParams(Params):
     r_det: PositiveFloat = Field(0.30, description="encounter radius, m")
     hysteresis: NonNegativeFloat = Field(0.05, description="re-encounter hysteresis, m")
     missing_radius: PositiveFloat = Field(0.8, description="F2 approach radius / r_det")
+    missing_in_odour: Literal["resolve", "pause"] = "resolve"
     angle_step_deg: PositiveFloat = Field(1.0, description="answer grid angle step, deg")
     distance_step: PositiveFloat = Field(0.01, description="answer grid distance step / D")
     distance_max: PositiveFloat = Field(1.0, description="answer grid distance range / D")

@@ -219,14 +219,17 @@ class ContextualMemory:
         return res
 
     def check_missing(self, position: Sequence[float] | np.ndarray, tick: int,
-                      perceived: Iterable[int] = ()) -> list[EncounterResult]:
-        """Revised missing-landmark check (F2-F4); call every tick except in FEEDER_APPROACH.
+                      perceived: Iterable[int] = (), odour: bool = False
+                      ) -> list[EncounterResult]:
+        """Revised missing-landmark check (F2-F4); call every tick.
 
         For every identity with an expectation (F4), an approach starts when the robot comes
         within ``missing_radius·r_det`` of p_exp and ends when it leaves beyond
         ``r_det + hysteresis``. If the identity was not perceived during the approach (an
         encounter, or membership in ``perceived``, the identities whose hysteresis is still open),
-        it is missing: d = 1 in eq. 12, at most once per identity per run (F3).
+        it is missing: d = 1 in eq. 12, at most once per identity per run (F3). In
+        FEEDER_APPROACH (``odour``) no approach starts (F2); one already open is judged as
+        anywhere else (``missing_in_odour: resolve``) or waits for the odour to go (``pause``).
 
         Returns
         -------
@@ -234,7 +237,7 @@ class ContextualMemory:
             One per landmark found missing at this tick (``missing=True``).
         """
         expect = self.expectations()
-        if not expect:
+        if not expect or (odour and (self.p.missing_in_odour == "pause" or not self._approach)):
             return []
         seen_now = set(int(i) for i in perceived)
         r_in = self.p.missing_radius * self.p.r_det
@@ -258,7 +261,7 @@ class ContextualMemory:
                         r_after = self._update(ident, 1.0)
                         out.append(EncounterResult(ident, 1.0, r_before, r_after, pexp,
                                                    violation=True, missing=True))
-            elif dist <= r_in:
+            elif dist <= r_in and not odour:
                 self._approach[ident] = ident in seen_now
         return out
 
