@@ -18,7 +18,7 @@ from neurosim.trace import Trace  # noqa: E402
 # the trace holds encounters, manipulations, missing landmarks and a search
 ANT = (
     "systems/experiments/landmark_stability.yaml",
-    "seed=4",
+    "seed=2",
     "episodes.count=3",
     "episodes.first_timeout=9000",
     "episodes.timeout=4000",

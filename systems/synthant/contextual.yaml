@@ -197,9 +197,9 @@ processes:
       guide_right:
         shape: 1
         doc: >-
-          the side the guidance in charge turns to, +1 right, -1 left, held for ~0.75 s after
-          the turn cells fall silent (persistence 0.97), and as long as an avoidance turns
-          right; on (act = v) from 0.5
+          the side the guidance in charge turns to (vm +1 right, -1 left; act = vm from 0.5,
+          i.e. 1 for right), held ~0.75 s after the turn cells fall silent (persistence 0.97)
+          and as long as an avoidance turns right
         neuron: {type: linear_threshold, persistence: 0.97, clip: true, vm_min: -1.0,
                  vm_max: 1.0, threshold: 0.5}
         reset: episode
