@@ -41,8 +41,8 @@ port                     size             encoding
                                           decoding (2/N) Σ a_j u_j.
 ``contact`` (in)         2                ``[nest, feeder]``; the rising edge of feeder
                                           stores the run (STM → LTM).
-``odour_on`` (in)        1                chemo_on gate: > 0.5 disables the missing check
-                                          (F2) and pre-empts the search.
+``odour_on`` (in)        1                chemo_on gate: > 0.5 starts no missing-check
+                                          approach (F2) and pre-empts the search.
 ``behaviour`` (in)       6                the arbitration's winning gate, one-hot: [avoid,
                                           feeder approach, search, memory, vector, explore]
                                           (contextual.yaml); recorded as ``mode``.
