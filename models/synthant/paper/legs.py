@@ -21,9 +21,16 @@ def experiment(name: str) -> Path:
 
     The repository's ``systems/`` folder is installed as the package data ``synthant.systems``
     (``systems/experiments/<name>.yaml`` and the files it includes), so an installed package
-    runs the experiments without the repository tree. Pass ``system=`` to the experiments'
-    ``run_seed`` to run a file of your own instead.
+    runs the experiments without the repository tree. When ``synthant`` is imported from a
+    repository tree (``models/synthant``), that tree's own ``systems/`` is used: with
+    ``PYTHONPATH=.:models`` in another checkout (e.g. a ``git archive`` export), the editable
+    install's mapping of ``synthant.systems`` would otherwise hand out the installed tree's
+    files beside the export's code. Pass ``system=`` to the experiments' ``run_seed`` to run a
+    file of your own instead.
     """
+    tree = Path(__file__).resolve().parents[3] / "systems" / "experiments" / f"{name}.yaml"
+    if tree.is_file():
+        return tree
     # setuptools installs package data as plain files, so the resource is a real path
     return Path(str(files("synthant.systems") / "experiments" / f"{name}.yaml"))
 
