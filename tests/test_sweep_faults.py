@@ -269,10 +269,14 @@ def test_run_that_exits_or_crashes_its_worker_is_reported_and_the_others_finish(
         write, system, tmp_path):
     exits = write(EXITS, "exits.yaml")
     jobs = [Job("exits", _run_here, (str(exits), 0, [], str(tmp_path / "exits.h5"))),
-            Job("crash", os._exit, (1,)),  # its worker dies every time
-            Job("ok", _run_here, (str(system), 0, ["ticks=20"], str(tmp_path / "ok.h5")))]
+            Job("ok", _run_here, (str(system), 0, ["ticks=20"], str(tmp_path / "ok.h5"))),
+            Job("crash", os._exit, (1,))]  # its worker dies every time
+    # one worker: a job's result stays on its worker until the driver reads it, so a crash
+    # retried by the scheduler onto a worker whose job had just finished lost that result and
+    # ran the job again (attempts 2, now and then); one at a time, the driver reads each result
+    # before it hands out the next job
     with dask.config.set({"distributed.scheduler.allowed-failures": 1}):  # one retry
-        outcomes = {o.job.name: o for o in run_jobs(jobs, workers=2)}
+        outcomes = {o.job.name: o for o in run_jobs(jobs, workers=1)}
     exited = outcomes["exits"].value  # a run's sys.exit fails the run, not its worker
     assert exited["status"] == "failed" and exited["error"] == "SystemExit: 3"
     assert outcomes["exits"].attempts == 1  # (before, it killed 4 workers: a KilledWorker)

@@ -247,8 +247,10 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
     front, runs each worker's share in no particular order (the longest job could start last)
     and balances by stealing only after a worker has gone idle; handing them out as threads
     free up keeps every worker busy to the end, longest first, for one scheduler round trip
-    (milliseconds) per job. The number of threads is read again after each job, so workers
-    that join an existing cluster get jobs.
+    (milliseconds) per job. A freed thread gets its next job once the finished job's result
+    has been read (one more round trip): the result is held on that worker until then, and a
+    next job that killed the worker lost it, so the finished job ran again. The number of
+    threads is read again after each job, so workers that join an existing cluster get jobs.
 
     A job's attempts are read from the scheduler (its count of workers that died running the
     task) while its future is held, one round trip per job. When the scheduler is lost (the
@@ -312,17 +314,18 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
                 if fut.cancelled():  # by the client itself, when it lost the scheduler
                     raise _lost(address, f"the client cancelled {fut.key}")
                 job = futures.pop(fut)
-                hand_out()  # the freed thread starts its next job before this result is read
                 try:
                     value = fut.result()
                 except KilledWorker as exc:  # its workers died more often than allowed
-                    finish(Outcome(job, error=_killed_message(exc),
-                                   attempts=exc.allowed_failures + 1))
+                    outcome = Outcome(job, error=_killed_message(exc),
+                                      attempts=exc.allowed_failures + 1)
                 except Exception as exc:  # the job raised
-                    finish(Outcome(job, error=error_message(exc), attempts=attempts(fut)))
+                    outcome = Outcome(job, error=error_message(exc), attempts=attempts(fut))
                 else:
-                    finish(Outcome(job, value, attempts=attempts(fut)))
+                    outcome = Outcome(job, value, attempts=attempts(fut))
                 fut.release()
+                hand_out()  # only now: see the docstring
+                finish(outcome)
         finally:
             if client is not None:
                 if futures and client.status == "running":  # interrupted: not done (resumable)
