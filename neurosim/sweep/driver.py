@@ -22,7 +22,7 @@ import math
 import os
 from collections import Counter, deque
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from typing import Any
 
@@ -332,5 +332,10 @@ def _on_cluster(todo: list[Job], workers: int, scheduler: str | None,
                     client.cancel(list(futures))
                 client.close()
             if cluster is not None:
+                if not futures:
+                    # a worker whose last job killed it may still be restarting, and
+                    # distributed cannot close a nanny whose process has not started yet
+                    with suppress(TimeoutError):
+                        cluster.wait_for_workers(workers, timeout=30)
                 cluster.close()
             dask_log.setLevel(level)
