@@ -162,8 +162,8 @@ def estimate(spec: SystemSpec) -> Estimate:
         words = _SYNAPSE_WORDS + len(c.component("synapse").cls.states)
         est.parts[("connection", c.name)] = n * words * _WORD
         est.expansion[c.name] = candidates * _CANDIDATE_BYTES
-        if n and _delay_bound(c) + 1 > est.depth:
-            est.depth, deepest = _delay_bound(c) + 1, c.name
+        if n and (slots := _delay_bound(c) + 1) > est.depth:
+            est.depth, deepest = slots, c.name
     est.parts[("rings", deepest)] = 3 * est.depth * sum(est.cells.values()) * _WORD
     row = 0
     for name, states in spec.record.groups.items():

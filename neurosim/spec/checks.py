@@ -112,10 +112,12 @@ def _once(states: list[str] | str, path: KeyPath, spec: SystemSpec,
           errors: list[ConfigError]) -> None:
     """Refuse a state (or module) listed twice: it would be recorded twice, refused mid-build."""
     if isinstance(states, list):
+        seen: set[str] = set()  # not states[:j]: a list of thousands would be quadratic
         for j, st in enumerate(states):
-            if st in states[:j]:
+            if st in seen:
                 errors.append(ConfigError(f"'{st}' is listed twice",
                                           spec.where(path + (j,)), ".".join(map(str, path))))
+            seen.add(st)
 
 
 def _size(g: GroupSpec) -> int:
