@@ -18,7 +18,7 @@ from typing import Any
 
 from hypothesis import strategies as st
 
-from .fuzz_spec import ROOT
+from .fuzz_spec import ROOT, edit_bytes
 
 #: the fixtures, and the real IQR files of the references when they are there
 SOURCES = [ROOT / "tests" / "iqr", ROOT.parent / "shared" / "iqr-examples"]
@@ -91,13 +91,7 @@ def _xml_text(s: str) -> bool:
 
 def mutate_text(draw: Any, raw: bytes) -> bytes:
     """Apply one text mutation to the bytes of a file."""
-    op = draw(st.sampled_from(["truncate", "flip", "insert"]))
-    at = draw(st.integers(0, max(len(raw) - 1, 0)))
-    if op == "truncate":
-        return raw[:at]
-    if op == "flip" and raw:
-        return raw[:at] + bytes([raw[at] ^ draw(st.integers(1, 255))]) + raw[at + 1:]
-    return raw[:at] + draw(st.sampled_from(INSERTS)) + raw[at:]
+    return edit_bytes(draw, raw, draw(st.sampled_from(["truncate", "flip", "insert"])), INSERTS)
 
 
 def entity_trick(draw: Any, body: str, where: Path) -> str:

@@ -191,17 +191,22 @@ def dump(draw: Any, data: Any) -> bytes:
     return text.encode("utf-8", "surrogatepass")
 
 
+def edit_bytes(draw: Any, raw: bytes, op: str, inserts: list[bytes]) -> bytes:
+    """Apply ``op`` (truncate, flip or insert one of ``inserts``) at a drawn byte of ``raw``."""
+    at = draw(st.integers(0, max(len(raw) - 1, 0)))
+    if op == "truncate":
+        return raw[:at]
+    if op == "flip" and raw:
+        return raw[:at] + bytes([raw[at] ^ draw(st.integers(1, 255))]) + raw[at + 1:]
+    return raw[:at] + draw(st.sampled_from(inserts)) + raw[at:]
+
+
 def mutate_text(draw: Any, raw: bytes) -> bytes:
     """Apply one text mutation to the bytes of a file."""
     op = draw(st.sampled_from(["truncate", "flip", "insert", "delete_line", "double_line",
                                "indent"]))
     if op in ("truncate", "flip", "insert"):
-        at = draw(st.integers(0, max(len(raw) - 1, 0)))
-        if op == "truncate":
-            return raw[:at]
-        if op == "flip" and raw:
-            return raw[:at] + bytes([raw[at] ^ draw(st.integers(1, 255))]) + raw[at + 1:]
-        return raw[:at] + draw(st.sampled_from(INSERTS)) + raw[at:]
+        return edit_bytes(draw, raw, op, INSERTS)
     lines = raw.split(b"\n")
     i = draw(st.integers(0, len(lines) - 1))
     if op == "delete_line":

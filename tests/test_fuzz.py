@@ -13,7 +13,6 @@ regresses fails here without the fuzzer having to find it again.
 from __future__ import annotations
 
 import os
-import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -50,15 +49,13 @@ def test_fuzz_system_files(worker: Worker, tmp_path: Path) -> None:
     @settings(FUZZ, max_examples=EXAMPLES or 120)
     @given(st.data())
     def case(data: st.DataObject) -> None:
-        where = Path(tempfile.mkdtemp(dir=tmp_path))
-        try:
+        with tempfile.TemporaryDirectory(dir=tmp_path) as d:
+            where = Path(d)
             entry, files, sets = spec_case(data.draw, where)
             out = check(worker, ["validate", str(entry), *sets], files, where)
             if out.rc == 0 and data.draw(st.integers(0, 3)) == 0:
                 check(worker, ["run", str(entry), *sets, "--ticks", "5", "-q", "-o", "t.h5"],
                       files, where, run=True)
-        finally:
-            shutil.rmtree(where)
 
     case()
     _report(worker, "system file")
@@ -71,8 +68,8 @@ def test_fuzz_import_iqr(worker: Worker, tmp_path: Path) -> None:
     @settings(FUZZ, max_examples=EXAMPLES or 150)
     @given(st.data())
     def case(data: st.DataObject) -> None:
-        where = Path(tempfile.mkdtemp(dir=tmp_path))
-        try:
+        with tempfile.TemporaryDirectory(dir=tmp_path) as d:
+            where = Path(d)
             path = iqr_case(data.draw, where)
             out = check(worker, ["import-iqr", path.name, "-o", "out.yaml"], [path], where)
             written = where / "out.yaml"
@@ -80,8 +77,6 @@ def test_fuzz_import_iqr(worker: Worker, tmp_path: Path) -> None:
             assert SECRET not in text, f"a local file leaked into the output\n{out.show()}"
             # the importer's own check of what it wrote: a warning, but never unreadable YAML
             assert "YAML syntax" not in out.stderr, out.show()
-        finally:
-            shutil.rmtree(where)
 
     case()
     _report(worker, "IQR file")
