@@ -1,3 +1,4 @@
+import importlib.util
 import os
 from pathlib import Path
 
@@ -38,3 +39,13 @@ def backend(request, monkeypatch) -> str:
         pytest.importorskip("numba")
     monkeypatch.setenv("NEUROSIM_BACKEND", request.param)
     return request.param
+
+
+@pytest.fixture(scope="session")
+def golden_tool(request):
+    """``tools/update_golden.py`` as a module: the golden recipe (``run_recipe``, ``collect``)."""
+    path = request.config.rootpath / "tools" / "update_golden.py"
+    spec = importlib.util.spec_from_file_location("update_golden", path)
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    return tool

@@ -14,18 +14,6 @@ nwbinspector = pytest.importorskip("nwbinspector")
 from neurosim.cli import main  # noqa: E402
 from neurosim.trace import Trace  # noqa: E402
 
-# the golden recipe (tools/update_golden.py): three runs, landmarks displaced from run 2 on, so
-# the trace holds encounters, manipulations, missing landmarks and a search
-ANT = (
-    "systems/experiments/landmark_stability.yaml",
-    "seed=2",
-    "episodes.count=3",
-    "episodes.first_timeout=9000",
-    "episodes.timeout=4000",
-    "processes.arena.module.params.arena.feeder_distance=1.2",
-    "processes.arena.module.params.manipulations.0.from_run=2",
-)
-
 
 def _run(root, tmp, system, *sets):
     out = tmp / "run.h5"
@@ -35,10 +23,11 @@ def _run(root, tmp, system, *sets):
 
 
 @pytest.fixture(scope="module")
-def ant(request, tmp_path_factory):
-    """(trace, nwb) of the short SyntheticAnt run, exported through the CLI (default -o)."""
-    tmp = tmp_path_factory.mktemp("nwb_ant")
-    trace = _run(request.config.rootpath, tmp, *ANT)
+def ant(golden_tool, tmp_path_factory):
+    """(trace, nwb) of the golden recipe's run (tools/update_golden.py: three runs, landmarks
+    displaced from run 2 on, so encounters, manipulations, missing landmarks and a search),
+    exported through the CLI (default -o)."""
+    trace = golden_tool.run_recipe(tmp_path_factory.mktemp("nwb_ant"))
     assert main(["export", str(trace), "--format", "nwb"]) == 0
     return trace, trace.with_suffix(".nwb")
 

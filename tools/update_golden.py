@@ -17,10 +17,11 @@ not a working tree with someone's unfinished change.
 The recipe: experiment (a), ``systems/experiments/landmark_stability.yaml`` (the whole ant with
 the contextual layer), cut to three runs with the feeder 1.2 m from the nest, seed 2, and the
 landmarks displaced from run 2 on: run 1 explores with an empty memory; runs 2 and 3 are
-guided by the stored vector and the memory; in run 3 a displaced landmark (a violation of
-eq. 12) starts a search, which the feeder's odour ends after 1.4 s.
+guided by the stored vector and the memory; in run 2 a landmark found missing starts a
+search, which the feeder's odour ends after 2.5 s, and in run 3 another is found missing.
 ``tests/synthant/test_golden.py`` checks that the file still covers memory guidance and a
-search; if a change of behaviour loses them, pick another seed here.
+search, and ``tests/test_export_nwb.py`` exports this trace; if a change of behaviour loses
+them, pick another seed here.
 """
 
 from __future__ import annotations
@@ -94,14 +95,19 @@ def read(trace: Path) -> dict[str, np.ndarray]:
     return out
 
 
-def collect(workdir: Path) -> dict[str, np.ndarray]:
-    """Run the recipe in ``workdir`` and return what :func:`read` keeps of its trace."""
+def run_recipe(workdir: Path) -> Path:
+    """Run the recipe in ``workdir`` and return its trace (``golden.h5``)."""
     trace = workdir / "golden.h5"
     sets = [arg for value in OVERRIDES for arg in ("--set", value)]
     code = neurosim_main(["run", str(ROOT / SYSTEM), "-o", str(trace), "--quiet", *sets])
     if code != 0:
         raise RuntimeError(f"neurosim run {SYSTEM} exited with {code}")
-    return read(trace)
+    return trace
+
+
+def collect(workdir: Path) -> dict[str, np.ndarray]:
+    """Run the recipe in ``workdir`` and return what :func:`read` keeps of its trace."""
+    return read(run_recipe(workdir))
 
 
 def differences(got: dict[str, np.ndarray], want: dict[str, np.ndarray]) -> list[str]:

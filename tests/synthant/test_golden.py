@@ -14,15 +14,6 @@ UPDATE = (
 
 
 @pytest.fixture(scope="module")
-def golden_tool(request):
-    path = request.config.rootpath / "tools" / "update_golden.py"
-    spec = importlib.util.spec_from_file_location("update_golden", path)
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
-    return tool
-
-
-@pytest.fixture(scope="module")
 def golden(golden_tool):
     with np.load(golden_tool.GOLDEN) as f:
         return dict(f)
