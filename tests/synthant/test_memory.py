@@ -345,11 +345,19 @@ def test_first_encounter_sets_r_one_without_update():
 # --------------------------------------------------------------------------- missing (F2-F4)
 
 
-def walk(m, points, perceived_at=()):
+def walk(m, points, perceived_at=(), odour_from=None):
+    """check_missing along ``points``, one tick each; the odour is on from tick ``odour_from``."""
     out = []
     for t, pt in enumerate(points):
-        out += m.check_missing(pt, t, perceived=[0] if t in perceived_at else [])
+        out += m.check_missing(pt, t, perceived=[0] if t in perceived_at else [],
+                               odour=odour_from is not None and t >= odour_from)
     return out
+
+
+def pass_unseen(m, tick):
+    """Come near the expected place (1, 1) of identity 0 and leave it unseen: what is missing."""
+    m.check_missing((1.0 + 0.9 * m.p.missing_radius * m.p.r_det, 1.0), tick=tick)
+    return m.check_missing((1.0 + m.p.r_det + m.p.hysteresis + 0.01, 1.0), tick=tick + 1)
 
 
 LINE = [(x, 1.0) for x in np.linspace(0.0, 2.0, 81)]  # passes through (1, 1)
@@ -386,23 +394,19 @@ def test_missing_not_fired_when_perceived_or_not_approached():
 def test_missing_in_the_odour_starts_no_approach_but_judges_an_open_one():
     """F2 starts no approach in FEEDER_APPROACH; ``resolve`` still judges one begun before."""
     odour_from = 35  # LINE comes within 0.8 r_det of (1, 1) at tick 31 and leaves at tick 55
-
-    def walk_odour(m, points):
-        return [x for t, pt in enumerate(points)
-                for x in m.check_missing(pt, t, odour=t >= odour_from)]
-
     m = ContextualMemory()
     known(m)
-    miss = walk_odour(m, LINE)
+    miss = walk(m, LINE, odour_from=odour_from)
     assert len(miss) == 1 and miss[0].missing  # judged while the odour is on
     m = ContextualMemory(MemoryParams(missing_in_odour="pause"))
     known(m)
-    assert walk_odour(m, LINE) == []  # the run "ends at the feeder" with the approach open
+    # the run "ends at the feeder" with the approach open
+    assert walk(m, LINE, odour_from=odour_from) == []
     assert walk(m, [(2.0, 1.0)]) != []  # and it is judged once the odour is gone
     m = ContextualMemory()
     known(m)
     # entering the expected place inside the odour starts nothing, in either mode
-    assert [x for t, pt in enumerate(LINE) for x in m.check_missing(pt, t, odour=True)] == []
+    assert walk(m, LINE, odour_from=0) == []
     assert walk(m, LINE[60:]) == []
 
 
@@ -528,16 +532,13 @@ def test_a_missing_verdict_is_undone_when_the_landmark_is_seen_in_place_that_run
     known(m)  # identity 0 expected at (1, 1)
     m.start_run(m.run + 1)
     m.r[0] = 0.8
-    r_in, r_out = m.p.missing_radius * m.p.r_det, m.p.r_det + m.p.hysteresis
-    m.check_missing((1.0 + 0.9 * r_in, 1.0), tick=10)  # came near p_exp ...
-    (miss,) = m.check_missing((1.0 + r_out + 0.01, 1.0), tick=11)  # ... and left unseen
+    (miss,) = pass_unseen(m, tick=10)
     assert miss.missing and m.reliability(0) == pytest.approx(0.8 * math.exp(-2))
     res = encounter_at(m, [1.0, 1.0], tick=20)  # there after all (e.g. its channel blocked)
     assert res.retracted and not res.low_confidence
     assert res.r_after == pytest.approx(1.0)  # 0.8 restored, then the run's confirmation
     m.start_run(m.run + 1)  # a verdict of an earlier run stands
-    m.check_missing((1.0 + 0.9 * r_in, 1.0), tick=30)
-    assert len(m.check_missing((1.0 + r_out + 0.01, 1.0), tick=31)) == 1
+    assert len(pass_unseen(m, tick=30)) == 1
     m.start_run(m.run + 1)
     later = encounter_at(m, [1.0, 1.0], tick=40)
     assert not later.retracted and later.r_after == pytest.approx(math.exp(-2) + 0.2)
@@ -548,9 +549,6 @@ def test_a_landmark_confirmed_in_a_run_is_not_missing_in_that_run():
     known(m)
     m.start_run(m.run + 1)
     assert not encounter_at(m, [1.0, 1.0], tick=5).violation
-    r_in, r_out = m.p.missing_radius * m.p.r_det, m.p.r_det + m.p.hysteresis
-    m.check_missing((1.0 + 0.9 * r_in, 1.0), tick=10)
-    assert m.check_missing((1.0 + r_out + 0.01, 1.0), tick=11) == []
+    assert pass_unseen(m, tick=10) == []
     m.start_run(m.run + 1)
-    m.check_missing((1.0 + 0.9 * r_in, 1.0), tick=20)
-    assert len(m.check_missing((1.0 + r_out + 0.01, 1.0), tick=21)) == 1
+    assert len(pass_unseen(m, tick=20)) == 1

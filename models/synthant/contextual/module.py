@@ -323,7 +323,7 @@ class Contextual(Module):
                       p_obs: np.ndarray) -> bool:
         if res.low_confidence:
             at = p_obs if self.params.lc_origin == "landmark" else pos
-            return self._start_search(k, "low_confidence", res.r_after, np.asarray(at, float))
+            return self._start_search(k, "low_confidence", res.r_after, at)
         kind = self.params.violation_search
         if res.violation and kind != "off":
             return self._start_search(k, kind, res.r_after, pos)
